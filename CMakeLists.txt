@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+project(trailsim VERSION 0.1.0 LANGUAGES CXX)
+
+# trailsim: a simulator of a BVH traversal unit (see README.md).
+# Options are prefixed TRAILSIM_ (STYLE.md item 13).
+option(TRAILSIM_CUDA "Build the CUDA kernels when nvcc is found" ON)
+option(TRAILSIM_TESTS "Build the tests (only when trailsim is the top-level project)" ON)
+option(TRAILSIM_BENCH "Build the benchmark programs" ON)
+option(TRAILSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(TRAILSIM_CUDA_ARCHITECTURES "75;86;90" CACHE STRING
+    "CUDA architectures to build (sm_52 for a Titan X needs CUDA 12 or older)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# The traversal core must give the same float results on host and device:
+# no FMA contraction on either side (see sim/core/platform.h).
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+
+if(TRAILSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(embree 3 REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(OpenEXR 3 REQUIRED)
+find_package(glm REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(zstd REQUIRED)
+find_package(Threads REQUIRED)
+
+set(TRAILSIM_HAVE_CUDA OFF)
+if(TRAILSIM_CUDA)
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    set(CMAKE_CUDA_ARCHITECTURES "${TRAILSIM_CUDA_ARCHITECTURES}")
+    enable_language(CUDA)
+    set(TRAILSIM_HAVE_CUDA ON)
+  else()
+    message(STATUS "trailsim: nvcc not found, CUDA kernels are not built")
+  endif()
+endif()
+
+add_subdirectory(sim)
+add_subdirectory(traces)
+add_subdirectory(rtl_model)
+if(TRAILSIM_HAVE_CUDA)
+  add_subdirectory(cuda)
+endif()
+add_subdirectory(sim/cli)
+
+if(TRAILSIM_BENCH)
+  add_subdirectory(tests/bench)
+endif()
+
+if(TRAILSIM_TESTS AND PROJECT_IS_TOP_LEVEL)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,64 @@
+#pragma once
+// Shared pieces of the subcommands: building a scene's BVH and hash from the
+// same options everywhere, JSON output, atomic file writes.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+
+#include "bvh/bvh.h"
+#include "core/traverse.h"
+#include "hash/mphf.h"
+#include "rays/rays.h"
+#include "scene/scene.h"
+
+namespace ts {
+
+struct BuildArgs {
+  std::string scene = "default";
+  BuildOptions bvh;
+  HashOptions hash;
+  std::string quality = "medium";
+  std::string hash_scheme = "chd";
+};
+
+/// Adds SCENE (positional) and the BVH and hash options to a subcommand.
+void add_build_options(CLI::App* app, BuildArgs& args, bool scene_positional = true);
+
+struct RayArgs {
+  std::string type = "primary";
+  RayOptions opt;
+  std::string camera;  ///< "ex,ey,ez,tx,ty,tz,ux,uy,uz,fov", empty: automatic
+  std::string light;   ///< "x,y,z", empty: automatic
+};
+
+/// Adds --rays, --width, --height, --spp, --seed, --camera, --light.
+void add_ray_options(CLI::App* app, RayArgs& args);
+/// Parses the camera and light strings into args.opt.
+void finish_ray_options(RayArgs& args);
+
+/// A scene with its BVH and (when the tree can be keyed) its hash map.
+struct Prepared {
+  Scene scene;
+  Bvh bvh;
+  std::optional<PerfectHash> hash;
+  std::string hash_error;  ///< why there is no hash map, when there is none
+  /// Raw view for the traversal core. Hash fields are empty without a map.
+  SceneView view() const;
+};
+
+/// Loads, builds and hashes; progress on stderr when `progress`.
+Prepared prepare(BuildArgs& args, bool progress);
+
+/// JSON of the scene, BVH and hash (the `info` keys).
+nlohmann::json describe(const Prepared& p);
+
+/// Writes `text` to `path` atomically: a temporary file in the same folder,
+/// then rename. Throws UserError naming the path on failure.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+/// Prints a line on stderr, prefixed "trailsim: ".
+void progress_line(const std::string& s);
+
+}  // namespace ts

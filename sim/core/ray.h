@@ -1,0 +1,138 @@
+#pragma once
+// Rays, hits and the two intersection tests of the traversal core: a robust
+// slab test (Ize 2013: far distances scaled by 1 + 2 gamma(3); zero direction
+// components handled by a safe reciprocal, as Embree does) and the watertight
+// ray-triangle test of Woop, Benthin and Wald (2013).
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+
+#include "core/layout.h"
+#include "core/platform.h"
+#include "core/vec.h"
+
+namespace ts {
+
+struct Ray {
+  Vec3 org;
+  float tmin;
+  Vec3 dir;
+  float tmax;
+};
+static_assert(sizeof(Ray) == 32);
+
+/// Result of a traversal. prim is kNoHit for a miss.
+inline constexpr uint32_t kNoHit = 0xffffffffu;
+struct Hit {
+  float t = INFINITY;
+  float u = 0, v = 0;
+  uint32_t prim = kNoHit;
+  NodeRef leaf = kNoRef;  ///< leaf the hit was found in (start of a resumed ray)
+  uint32_t status = 0;    ///< 0 ok; see TraversalStatus
+  uint64_t leaf_key = 0;  ///< key of that leaf
+  TS_HD bool hit() const { return prim != kNoHit; }
+};
+
+/// Per-ray constants of both tests, computed once per ray.
+struct RayPre {
+  Vec3 org, inv;
+  float tmin, tmax;
+  // Watertight triangle test: axis permutation and shear.
+  int kx, ky, kz;
+  float sx, sy, sz;
+};
+
+TS_HD TS_INLINE float safe_rcp(float d) {
+  const float m = 1e-18f;
+  return 1.0f / (fabsf(d) < m ? (d < 0.0f ? -m : m) : d);
+}
+
+TS_HD TS_INLINE RayPre precompute(const Ray& r) {
+  RayPre p;
+  p.org = r.org;
+  p.inv = {safe_rcp(r.dir.x), safe_rcp(r.dir.y), safe_rcp(r.dir.z)};
+  p.tmin = r.tmin;
+  p.tmax = r.tmax;
+  const float ax = fabsf(r.dir.x), ay = fabsf(r.dir.y), az = fabsf(r.dir.z);
+  p.kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+  p.kx = p.kz == 2 ? 0 : p.kz + 1;
+  p.ky = p.kx == 2 ? 0 : p.kx + 1;
+  if (r.dir[p.kz] < 0.0f) {  // keep winding: swap kx and ky
+    const int t = p.kx;
+    p.kx = p.ky;
+    p.ky = t;
+  }
+  p.sx = r.dir[p.kx] / r.dir[p.kz];
+  p.sy = r.dir[p.ky] / r.dir[p.kz];
+  p.sz = 1.0f / r.dir[p.kz];
+  return p;
+}
+
+/// 1 + 2 gamma(3), gamma(n) = n eps / (1 - n eps) with eps = 2^-24.
+inline constexpr float kFarScale = 1.0f + 2.0f * (3.0f * 5.9604645e-8f) / (1.0f - 3.0f * 5.9604645e-8f);
+
+/// Slab test of one box against [tmin, tmax]; returns hit and its entry and
+/// exit distances (conservative: never misses a box the exact ray touches).
+TS_HD TS_INLINE bool box_test(const RayPre& p, const Aabb& b, float tmax, float* tnear, float* tfar) {
+  const float tx0 = (b.lo.x - p.org.x) * p.inv.x, tx1 = (b.hi.x - p.org.x) * p.inv.x;
+  const float ty0 = (b.lo.y - p.org.y) * p.inv.y, ty1 = (b.hi.y - p.org.y) * p.inv.y;
+  const float tz0 = (b.lo.z - p.org.z) * p.inv.z, tz1 = (b.hi.z - p.org.z) * p.inv.z;
+  const float n = fmaxf(fmaxf(fminf(tx0, tx1), fminf(ty0, ty1)), fmaxf(fminf(tz0, tz1), p.tmin));
+  const float f = fminf(fminf(fmaxf(tx0, tx1), fmaxf(ty0, ty1)), fmaxf(tz0, tz1)) * kFarScale;
+  *tnear = n;
+  *tfar = fminf(f, tmax);
+  return n <= *tfar;
+}
+
+/// Watertight ray-triangle test. On a hit with tmin <= t < tmax writes t, u, v.
+/// Falls back to double precision on an edge (U, V or W exactly zero), as the
+/// paper prescribes, so that neighbouring triangles leave no crack.
+TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float* t_out, float* u_out,
+                              float* v_out) {
+  const Vec3 A = tri.v0 - p.org, B = tri.v1 - p.org, C = tri.v2 - p.org;
+  const float Ax = A[p.kx] - p.sx * A[p.kz], Ay = A[p.ky] - p.sy * A[p.kz];
+  const float Bx = B[p.kx] - p.sx * B[p.kz], By = B[p.ky] - p.sy * B[p.kz];
+  const float Cx = C[p.kx] - p.sx * C[p.kz], Cy = C[p.ky] - p.sy * C[p.kz];
+  float U = Cx * By - Cy * Bx;
+  float V = Ax * Cy - Ay * Cx;
+  float W = Bx * Ay - By * Ax;
+  if (U == 0.0f || V == 0.0f || W == 0.0f) {
+    U = static_cast<float>(static_cast<double>(Cx) * By - static_cast<double>(Cy) * Bx);
+    V = static_cast<float>(static_cast<double>(Ax) * Cy - static_cast<double>(Ay) * Cx);
+    W = static_cast<float>(static_cast<double>(Bx) * Ay - static_cast<double>(By) * Ax);
+  }
+  if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
+  const float det = U + V + W;
+  if (det == 0.0f) return false;
+  const float Az = p.sz * A[p.kz], Bz = p.sz * B[p.kz], Cz = p.sz * C[p.kz];
+  const float T = U * Az + V * Bz + W * Cz;
+  const float inv_det = 1.0f / det;
+  float t = T * inv_det;
+  // T is a sum of large terms when the triangle is large against the
+  // distance: float cancellation can then flip the sign of a hit just behind
+  // the origin (a secondary ray leaving a big floor triangle). Where |T| is
+  // within the rounding error of its terms, t is recomputed in double from the
+  // plane equation; the inside test above is unchanged, so watertightness holds.
+  const float t_err = fabsf(U * Az) + fabsf(V * Bz) + fabsf(W * Cz);
+  if (fabsf(T) <= 1e-5f * t_err) {
+    const double e1x = double(tri.v1.x) - tri.v0.x, e1y = double(tri.v1.y) - tri.v0.y, e1z = double(tri.v1.z) - tri.v0.z;
+    const double e2x = double(tri.v2.x) - tri.v0.x, e2y = double(tri.v2.y) - tri.v0.y, e2z = double(tri.v2.z) - tri.v0.z;
+    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    const double ox = double(tri.v0.x) - p.org.x, oy = double(tri.v0.y) - p.org.y, oz = double(tri.v0.z) - p.org.z;
+    // dir is recovered from the shear constants: dir[kz] = 1/sz, dir[kx] = sx/sz, dir[ky] = sy/sz.
+    double d[3];
+    d[p.kz] = 1.0 / double(p.sz);
+    d[p.kx] = double(p.sx) * d[p.kz];
+    d[p.ky] = double(p.sy) * d[p.kz];
+    const double den = nx * d[0] + ny * d[1] + nz * d[2];
+    if (den == 0.0) return false;
+    t = static_cast<float>((nx * ox + ny * oy + nz * oz) / den);
+  }
+  if (!(t >= p.tmin && t < tmax)) return false;
+  *t_out = t;
+  *u_out = V * inv_det;
+  *v_out = W * inv_det;
+  return true;
+}
+
+}  // namespace ts

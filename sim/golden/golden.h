@@ -1,0 +1,85 @@
+#pragma once
+// The golden model: every method of the traversal core run over a ray batch
+// and checked against Embree's own intersector (rtcIntersect1 / rtcOccluded1,
+// robust mode) on the same triangles.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bvh/bvh.h"
+#include "core/traverse.h"
+#include "golden/stats.h"
+#include "rays/rays.h"
+#include "scene/scene.h"
+
+namespace ts {
+
+/// Embree's answer for one ray: closest hit (prim, t) or occluded.
+struct RefHit {
+  uint32_t prim = kNoHit;
+  float t = INFINITY;
+  bool occluded = false;
+};
+
+class EmbreeReference {
+ public:
+  explicit EmbreeReference(const Scene& scene);
+  ~EmbreeReference();
+  EmbreeReference(const EmbreeReference&) = delete;
+  EmbreeReference& operator=(const EmbreeReference&) = delete;
+  RefHit intersect(const Ray& r) const;
+  RefHit occluded(const Ray& r) const;
+  /// All rays of a batch, in parallel over `threads` (0: all cores).
+  std::vector<RefHit> trace(const RayBatch& batch, unsigned threads) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct MethodConfig {
+  Method method = Method::Hash;
+  uint32_t blocks = 0;
+  std::string name() const;
+};
+
+/// Every method and block combination: stack, restart, parent, and hash with
+/// each of the 32 subsets of its building blocks.
+std::vector<MethodConfig> all_method_configs();
+
+struct CheckResult {
+  MethodConfig config;
+  uint64_t rays = 0;
+  uint64_t mismatches = 0;
+  std::vector<std::string> examples;  ///< first few mismatches in words
+  TraversalCounts counts;
+  StateBits bits;
+  double seconds = 0;
+  std::string refused;  ///< non-empty when the method cannot run on this tree
+  nlohmann::json to_json() const;
+};
+
+/// Relative t tolerance of the comparison with Embree.
+inline constexpr float kCheckTolerance = 1e-4f;
+
+/// Runs `cfg` over `batch` and compares with `ref`. `scene` gives the source
+/// triangles for the tie test (two triangles hit at the same t on an edge).
+CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayBatch& batch,
+                      const std::vector<RefHit>& ref, const MethodConfig& cfg, unsigned threads);
+
+/// Traverses one ray of a batch with a method, hooks given (resume points
+/// used when the block is on and the batch has them).
+template <class H>
+Hit trace_one(const SceneView& view, const RayBatch& batch, std::size_t i, const MethodConfig& cfg, H& hooks) {
+  TraversalParams prm;
+  prm.method = cfg.method;
+  prm.blocks = cfg.blocks;
+  prm.any_hit = batch.type == RayType::Shadow;
+  const ResumePoint* start = nullptr;
+  if (cfg.method == Method::Hash && (cfg.blocks & kBlockResume) && i < batch.resume.size())
+    start = &batch.resume[i];
+  return traverse(view, batch.rays[i], prm, hooks, start);
+}
+
+}  // namespace ts

@@ -1,0 +1,20 @@
+# One GoogleTest executable per tests/test_*.cpp; ctest sees every test case.
+# Labels: tests whose file name ends in _long are labelled "long" and are left
+# out of the default run (ctest -LE long); see README.md.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB TRAILSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${TRAILSIM_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE trailsim_cli GTest::gmock GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    TRAILSIM_SHARED_SCENES="${CMAKE_SOURCE_DIR}/../shared/scenes"
+    TRAILSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    TRAILSIM_BINARY="$<TARGET_FILE:trailsim>")
+  set(labels unit)
+  if(name MATCHES "_long$")
+    set(labels long)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endforeach()

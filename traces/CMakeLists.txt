@@ -1,0 +1,11 @@
+# trailsim_traces: the trace format's reader and writer (FORMAT.md).
+find_package(ZLIB REQUIRED)
+file(GLOB TRAILSIM_TRACE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(TRAILSIM_TRACE_SOURCES)
+  add_library(trailsim_traces STATIC ${TRAILSIM_TRACE_SOURCES})
+  target_include_directories(trailsim_traces PUBLIC ${CMAKE_SOURCE_DIR})
+  target_link_libraries(trailsim_traces PUBLIC trailsim_core zstd::libzstd_shared ZLIB::ZLIB)
+else()
+  add_library(trailsim_traces INTERFACE)
+  target_link_libraries(trailsim_traces INTERFACE trailsim_core zstd::libzstd_shared ZLIB::ZLIB)
+endif()
