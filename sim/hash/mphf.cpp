@@ -40,11 +40,20 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
   uint32_t max_size = 0;
   for (uint32_t b = 0; b < d_size; ++b) max_size = std::max(max_size, start[b + 1]);
   std::inclusive_scan(start.begin(), start.end(), start.begin());
+  // Probes copied into bucket order, so a bucket's keys are contiguous and
+  // placement walks memory in order.
   std::vector<uint32_t> members(n);
+  std::vector<HashProbe> sorted(n);
   {
     std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) members[fill[probe[i].bucket]++] = static_cast<uint32_t>(i);
+    for (std::size_t i = 0; i < n; ++i) {
+      const uint32_t at = fill[probe[i].bucket]++;
+      members[at] = static_cast<uint32_t>(i);
+      sorted[at] = probe[i];
+    }
   }
+  probe.clear();
+  probe.shrink_to_fit();
   // Buckets by decreasing size, ties by index (counting sort on size).
   std::vector<uint32_t> by_size_start(max_size + 2, 0);
   for (uint32_t b = 0; b < d_size; ++b) ++by_size_start[max_size - (start[b + 1] - start[b]) + 1];
@@ -55,6 +64,22 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
   std::vector<uint64_t> used((t_size + 63) / 64, 0);
   auto is_used = [&](uint32_t s) { return (used[s >> 6] >> (s & 63)) & 1; };
   auto mark = [&](uint32_t s) { used[s >> 6] |= 1ull << (s & 63); };
+  // Next free slot at or after s, wrapping around; UINT32_MAX when full.
+  const std::size_t words = used.size();
+  auto next_free = [&](uint32_t s) -> uint32_t {
+    std::size_t w = s >> 6;
+    uint64_t free_bits = ~used[w] & (~0ull << (s & 63));
+    for (std::size_t k = 0; k <= words; ++k) {
+      if (free_bits) {
+        const uint64_t slot = (uint64_t(w) << 6) + static_cast<uint64_t>(__builtin_ctzll(free_bits));
+        if (slot < t_size) return static_cast<uint32_t>(slot);
+        free_bits = 0;  // past the end in the last word: wrap
+      }
+      w = (w + 1) % words;
+      free_bits = ~used[w];
+    }
+    return UINT32_MAX;
+  };
   h.d.assign(d_size, 0);
   h.t.assign(t_size, kNoRef);
   const uint32_t d0_limit =
@@ -69,10 +94,11 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
     const uint32_t s = start[b + 1] - start[b];
     if (s == 0) break;
     const uint32_t* mem = &members[start[b]];
+    const HashProbe* bp = &sorted[start[b]];
     if (s == 1) {
       // A single key goes to the next free slot: no search needed.
       while (is_used(free_cursor)) ++free_cursor;
-      const HashProbe& p = probe[mem[0]];
+      const HashProbe& p = bp[0];
       const uint32_t d1 = (free_cursor + t_size - p.f) % t_size;
       h.d[b] = d1;  // d0 = 0 in both schemes
       max_entry = std::max<uint64_t>(max_entry, d1);
@@ -83,7 +109,7 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
     bool placed = false;
     for (uint32_t d0 = 0; d0 <= d0_limit && !placed; ++d0) {
       for (uint32_t i = 0; i < s; ++i) {
-        const HashProbe& p = probe[mem[i]];
+        const HashProbe& p = bp[i];
         base[i] = static_cast<uint32_t>((p.f + uint64_t(d0) * p.g) % t_size);
       }
       bool distinct = true;
@@ -99,9 +125,19 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
                                      d_size, b)};
         continue;
       }
-      for (uint32_t d1 = 0; d1 < t_size; ++d1) {
+      // Search d1 over the free slots of the first key only: the bitmap gives
+      // the next free slot 64 at a time, so a nearly full table is skipped fast.
+      uint32_t d1 = 0;
+      while (d1 < t_size) {
+        uint32_t s0 = base[0] + d1;
+        if (s0 >= t_size) s0 -= t_size;
+        const uint32_t f0 = next_free(s0);
+        if (f0 == UINT32_MAX) break;
+        const uint32_t skip = f0 >= s0 ? f0 - s0 : f0 + t_size - s0;
+        d1 += skip;
+        if (d1 >= t_size) break;
         bool fits = true;
-        for (uint32_t i = 0; i < s; ++i) {
+        for (uint32_t i = 1; i < s; ++i) {
           uint32_t slot = base[i] + d1;
           if (slot >= t_size) slot -= t_size;
           if (is_used(slot)) {
@@ -109,7 +145,10 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
             break;
           }
         }
-        if (!fits) continue;
+        if (!fits) {
+          ++d1;
+          continue;
+        }
         for (uint32_t i = 0; i < s; ++i) {
           uint32_t slot = base[i] + d1;
           if (slot >= t_size) slot -= t_size;
@@ -163,7 +202,8 @@ PerfectHash build_perfect_hash(std::span<const uint64_t> keys, std::span<const N
     h.attempts = attempt;
     const Attempt a = try_build(h, keys, values, d_size);
     if (a.ok) {
-      h.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const auto t1 = std::chrono::steady_clock::now();
+      h.build_seconds = std::chrono::duration<double>(t1 - t0).count();
       h.t_entry_bits = 0;
       for (NodeRef r : h.t) {
         const uint32_t addr = is_leaf(r) ? leaf_index(r) : static_cast<uint32_t>(r);
@@ -173,6 +213,7 @@ PerfectHash build_perfect_hash(std::span<const uint64_t> keys, std::span<const N
       const std::string bad = verify_perfect_hash(h, keys, values);
       if (!bad.empty()) TS_PANIC("perfect hash verification failed: " + bad);
       h.verified = true;
+      h.verify_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
       return h;
     }
     h.log.push_back(a.why);

@@ -33,7 +33,8 @@ struct PerfectHash {
   uint32_t attempts = 0;       ///< build attempts, the successful one included
   uint32_t d_entry_bits = 0;   ///< bits a D entry needs (largest value stored)
   uint32_t t_entry_bits = 0;   ///< bits a T entry needs (a node address and a leaf flag)
-  double build_seconds = 0;
+  double build_seconds = 0;    ///< construction (all attempts), without the verification pass
+  double verify_seconds = 0;   ///< the verification pass: every key looked up
   bool verified = false;
   std::vector<std::string> log;  ///< one line per failed attempt: why |D| grew
 

@@ -138,6 +138,16 @@ RayBatch primary_rays(const Scene& scene, const RayOptions& opt) {
   return out;
 }
 
+std::string ray_refusal(const Ray& r) {
+  auto finite3 = [](Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
+  if (!finite3(r.org)) return fmt::format("ray origin ({}, {}, {}) is not finite", r.org.x, r.org.y, r.org.z);
+  if (!finite3(r.dir)) return fmt::format("ray direction ({}, {}, {}) is not finite", r.dir.x, r.dir.y, r.dir.z);
+  if (r.dir.x == 0 && r.dir.y == 0 && r.dir.z == 0) return "ray direction is zero";
+  if (!(r.tmin >= 0)) return fmt::format("ray tmin {} is negative or NaN", r.tmin);
+  if (std::isnan(r.tmax) || r.tmax < r.tmin) return fmt::format("ray tmax {} is NaN or below tmin {}", r.tmax, r.tmin);
+  return {};
+}
+
 Vec3 offset_ray_origin(Vec3 p, Vec3 n) {
   // Integer offset in ulps, scaled by the normal; near the origin a small
   // float offset instead (constants from the paper).
@@ -195,7 +205,11 @@ RayBatch secondary_rays(RayType type, const Bvh& bvh, const SceneView& view, con
     if (dot(n, pr.dir) > 0.0f) n = n * -1.0f;  // face the incoming ray
     Rng rng(ray_seed(opt.seed, i, type == RayType::Shadow ? 2 : 3));
     Ray r;
-    r.tmin = 0.0f;
+    // Besides the offset origin, a tmin of 1e-6 of the scene's size: near a
+    // shared edge the offset along one triangle's normal can leave the origin
+    // within rounding of the neighbour's plane, where a hit at t ~ 1e-9 is
+    // noise that two exact-enough intersectors decide differently.
+    r.tmin = 1e-6f * scene_size;
     if (type == RayType::Shadow) {
       Vec3 target = primary.light;
       if (opt.light_radius > 0.0f) {
@@ -226,10 +240,10 @@ RayBatch secondary_rays(RayType type, const Bvh& bvh, const SceneView& view, con
       r.dir = normalize(t * lx + bt * ly + n * lz);
       r.tmax = INFINITY;
     }
-    (void)scene_size;
     out.rays.push_back(r);
     out.pixel.push_back(primary.pixel[i]);
     out.resume.push_back(resume_new_ray(h.leaf, h.leaf_key));
+    out.origin_prim.push_back(h.prim);
   }
   return out;
 }

@@ -36,6 +36,7 @@ struct RayBatch {
   std::vector<Ray> rays;
   std::vector<uint32_t> pixel;       ///< pixel index y*width+x of each ray
   std::vector<ResumePoint> resume;   ///< secondary rays: primary hit's leaf as a resume point
+  std::vector<uint32_t> origin_prim; ///< secondary rays: the triangle the ray leaves from
   uint32_t width = 0, height = 0, spp = 0;
   uint64_t seed = 0;
   uint64_t not_generated = 0;        ///< secondary rays skipped: their primary ray missed
@@ -53,6 +54,10 @@ RayBatch secondary_rays(RayType type, const Bvh& bvh, const SceneView& view, con
 
 /// The batch of `type`: primary rays, or secondaries from them.
 RayBatch make_rays(RayType type, const Scene& scene, const Bvh& bvh, const SceneView& view, const RayOptions& opt);
+
+/// Why a ray cannot be traced (NaN or infinite origin or direction, zero
+/// direction, NaN or negative tmin, tmax below tmin or NaN), or empty.
+std::string ray_refusal(const Ray& r);
 
 /// Offsets p along n (facing the side to leave towards) so that a ray from it
 /// does not re-hit its own surface (Waechter and Binder, Ray Tracing Gems 6).
