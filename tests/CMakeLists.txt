@@ -16,5 +16,8 @@ foreach(src ${TRAILSIM_TEST_SOURCES})
   if(name MATCHES "_long$")
     set(labels long)
   endif()
+  if(name MATCHES "_gpu$")
+    set(labels gpu)  # skips itself in milliseconds where there is no GPU
+  endif()
   gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
 endforeach()

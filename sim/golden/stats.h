@@ -54,7 +54,13 @@ struct CountingHooks : NullHooks {
     cur_stack = depth;
     if (depth > ray_max_stack) ray_max_stack = depth;
   }
-  TS_HD void tmask_cull(uint64_t bits) { c.tmask_culled += static_cast<uint64_t>(__builtin_popcountll(bits)); }
+  TS_HD void tmask_cull(uint64_t bits) {
+#if defined(__CUDA_ARCH__)
+    c.tmask_culled += static_cast<uint64_t>(__popcll(bits));
+#else
+    c.tmask_culled += static_cast<uint64_t>(__builtin_popcountll(bits));
+#endif
+  }
   /// Call after each ray.
   void end_ray() {
     ++c.rays;
