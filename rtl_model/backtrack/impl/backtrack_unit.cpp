@@ -1,0 +1,164 @@
+#include "rtl_model/backtrack/impl/backtrack_unit.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "golden/stats.h"
+#include "rtl_model/stats/stat_set.h"
+
+namespace ts::rtl {
+
+BacktrackUnit::BacktrackUnit(UnitContext& ctx, Queue<SlotId>* returns, Queue<SlotId>* hash_in)
+    : ctx_(ctx), ret_(returns), hash_(hash_in) {
+  in_.init(static_cast<uint32_t>((*ctx.cfg)[P::backtrack_queue_entries]));
+  pipe_.init((*ctx.cfg)[P::backtrack_latency], 1);
+  const uint32_t slots = static_cast<uint32_t>(ctx.slots.size());
+  walk_wait_.reserve(slots);
+  to_ret_.reserve(slots);
+  to_hash_.reserve(slots);
+  walk_flight_.reserve(slots);
+}
+
+MemRequest BacktrackUnit::walk_read(SlotId id) const {
+  const Slot& s = ctx_.slots[id];
+  const Event* ev = ctx_.events[id].data();
+  MemRequest r;
+  r.slot = id;
+  switch (s.src) {
+    case Source::Restart:
+      // Restart descent: the nodes from the root down, one after the other.
+      r.addr = ctx_.amap->node(ev[s.op_ev + s.step].ref);
+      r.bytes = kNodeBytes;
+      r.table = Table::Nodes;
+      break;
+    case Source::Parent:
+      if (s.step + 1 < s.op_n) {
+        r.addr = ctx_.amap->parent_link(ev[s.op_ev + s.step].ref);
+        r.bytes = 4;
+        r.table = Table::Parents;
+      } else {
+        // The node the climb ended in: its child references give the sibling.
+        r.addr = ctx_.amap->node(s.walk_last);
+        r.bytes = kNodeBytes;
+        r.table = Table::Nodes;
+      }
+      break;
+    default:
+      // Stack pop of a spilled entry.
+      r.addr = ctx_.amap->stack_entry(id, s.stack_index);
+      r.bytes = ctx_.amap->stack_entry_bytes;
+      r.table = Table::Stack;
+      break;
+  }
+  return r;
+}
+
+void BacktrackUnit::operate(uint64_t c) {
+  now_ = c;
+  const uint64_t progress0 = ctx_.progress;
+  Stall st = Stall::None;
+  while (walk_flight_.top_ready() <= c) {
+    const SlotId id = walk_flight_.pop();
+    Slot& s = ctx_.slots[id];
+    ++s.step;
+    (s.step == s.op_n ? to_ret_ : walk_wait_).push(id);
+  }
+  if (pipe_.head_done(c)) {
+    const SlotId id = pipe_.retire();
+    const Slot& s = ctx_.slots[id];
+    ++ctx_.progress;
+    if (s.src == Source::Hash)
+      to_hash_.push(id);
+    else if (s.op_n > 0)
+      walk_wait_.push(id);
+    else
+      to_ret_.push(id);
+  }
+  if (!walk_wait_.empty()) {
+    if (c < retry_at_) {
+      st = refused_;
+    } else {
+      const SlotId id = walk_wait_.front();
+      const MemReply rep = ctx_.memory->access(walk_read(id), c);
+      if (rep.taken()) {
+        walk_wait_.pop();
+        walk_flight_.push(rep.ready, id);
+        ++walk_reads_;
+        ++ctx_.progress;
+      } else {
+        refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
+        retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
+        st = refused_;
+      }
+    }
+  }
+  if (!to_ret_.empty()) {
+    if (ret_->can_push(c)) {
+      const SlotId id = to_ret_.pop();
+      ret_->push(id, c);
+      ctx_.enter(id, Where::Dispatcher, c);
+      ++ctx_.progress;
+    } else {
+      st = Stall::OutputFull;
+    }
+  }
+  if (!to_hash_.empty()) {
+    if (hash_->can_push(c)) {
+      const SlotId id = to_hash_.pop();
+      hash_->push(id, c);
+      ctx_.enter(id, Where::Hash, c);
+      ++ctx_.progress;
+    } else {
+      st = Stall::OutputFull;
+    }
+  }
+  if (in_.can_pop(c) && pipe_.can_issue(c)) {
+    pipe_.issue(in_.pop(c), c);
+    ++ctx_.progress;
+  }
+  acted_ = ctx_.progress != progress0;
+  act_.set(c, in_.can_pop(c) || !pipe_.empty() || !walk_wait_.empty() || !walk_flight_.empty() || !to_ret_.empty() ||
+                  !to_hash_.empty(),
+           st);
+}
+
+uint64_t BacktrackUnit::next_event_cycle() const {
+  uint64_t n = walk_flight_.top_ready();
+  if (acted_) n = std::min(n, now_ + 1);
+  if (!pipe_.empty()) n = std::min(n, std::max(now_ + 1, pipe_.head_done_cycle()));
+  if (!walk_wait_.empty()) n = std::min(n, std::max(now_ + 1, retry_at_));
+  if (!to_ret_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
+  if (!to_hash_.empty() && hash_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
+  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());
+  if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
+  return n;
+}
+
+std::string BacktrackUnit::stuck_reason() const {
+  std::string r;
+  auto add = [&r](const std::string& s) { r += (r.empty() ? "" : "; ") + s; };
+  if (!walk_flight_.empty()) {
+    uint64_t ready;
+    const SlotId id = walk_flight_.at(0, &ready);
+    add(fmt::format("{} walk read(s) in flight; the first back is for {} ({} walk, read {} of {}), due at cycle {}",
+                    walk_flight_.size(), ctx_.who(id), source_name(ctx_.slots[id].src), ctx_.slots[id].step + 1,
+                    ctx_.slots[id].op_n, ready));
+  }
+  if (!walk_wait_.empty())
+    add(fmt::format("{} waits to issue its next walk read ({})", ctx_.who(walk_wait_.front()),
+                    refused_ == Stall::MemoryFull ? "memory.max_outstanding misses are in flight" : "the cache port is taken"));
+  if (!pipe_.empty()) add(fmt::format("{} is in the compute pipeline", ctx_.who(pipe_.head())));
+  if (!to_ret_.empty()) add(fmt::format("{} waits for room in the dispatcher's return queue", ctx_.who(to_ret_.front())));
+  if (!to_hash_.empty()) add(fmt::format("{} waits for room in the hash pipeline's queue", ctx_.who(to_hash_.front())));
+  if (!in_.empty()) add(fmt::format("{} backtracks wait to enter", in_.size()));
+  return r;
+}
+
+void BacktrackUnit::report(StatSet& st) const {
+  report_activity(st, "backtrack", act_, pipe_.issued(), "backtracks computed (ctz, shift, xor; stack pops)");
+  st.add("units.backtrack.walk_reads", walk_reads_, "reads",
+         "memory reads of restart descents, parent climbs and spilled stack pops");
+}
+
+}  // namespace ts::rtl

@@ -1,0 +1,34 @@
+#pragma once
+// The box-test unit (see i_box_test.h): a Pipeline; its results go to the
+// dispatcher's return queue, one a cycle.
+#include <string>
+
+#include "rtl_model/box/i_box_test.h"
+#include "rtl_model/common/pipeline.h"
+
+namespace ts::rtl {
+
+class BoxTest final : public IBoxTest {
+ public:
+  BoxTest(UnitContext& ctx, Queue<SlotId>* returns);
+  const char* name() const override { return "box_test"; }
+  void operate(uint64_t cycle) override;
+  uint64_t next_event_cycle() const override;
+  std::string stuck_reason() const override;
+  void finish(uint64_t end) override { act_.finish(end); }
+  void report(StatSet& stats) const override;
+  Queue<SlotId>& input() override { return in_; }
+
+ private:
+  UnitContext& ctx_;
+  Queue<SlotId> in_;
+  Queue<SlotId>* out_;
+  Pipeline<SlotId> pipe_;
+  uint64_t now_ = 0;
+  /// It moved work in its last cycle, so its state (busy, stalled) may be
+  /// different from the next cycle on: that cycle is an event for it.
+  bool acted_ = false;
+  Activity act_;
+};
+
+}  // namespace ts::rtl

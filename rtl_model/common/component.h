@@ -1,0 +1,100 @@
+#pragma once
+// The one clock interface of every unit of the model (STYLE.md item 7, after
+// ChampSim's operable): operate() once per cycle, why it is stuck in words,
+// and the next cycle at which it can change anything, so the top level can
+// skip cycles in which nothing happens without changing the cycle count.
+#include <cstdint>
+#include <limits>
+#include <string>
+
+namespace ts::rtl {
+
+class StatSet;
+
+/// "Never" for next_event_cycle(): the unit waits on another one.
+inline constexpr uint64_t kNever = std::numeric_limits<uint64_t>::max();
+
+class IComponent {
+ public:
+  virtual ~IComponent() = default;
+
+  /// The unit's name in stats and messages, e.g. "node_fetch".
+  virtual const char* name() const = 0;
+
+  /// Advances the unit through cycle `cycle`. Cycles only increase. The top
+  /// level may leave out cycles before next_event_cycle(): calling operate()
+  /// for such a cycle must change nothing but the accounting.
+  virtual void operate(uint64_t cycle) = 0;
+
+  /// Contract: the earliest cycle after the last operate() at which this
+  /// unit could do anything, given what every unit has done up to and
+  /// including that cycle (hand-offs become visible one cycle after they are
+  /// made, so this is well defined once all units have operated). kNever
+  /// when it only waits for others.
+  virtual uint64_t next_event_cycle() const = 0;
+
+  /// Why the unit is waiting, in words a user can act on (which ray, which
+  /// slot, on what); empty when it holds no work.
+  virtual std::string stuck_reason() const = 0;
+
+  /// Closes the cycle accounting at `end` (the first cycle not simulated).
+  virtual void finish(uint64_t end) = 0;
+
+  /// Adds the unit's statistics under "units.<name>." (and its own groups).
+  virtual void report(StatSet& stats) const = 0;
+};
+
+/// Why a unit could not advance work it holds. One list for all units so the
+/// stats name them the same way.
+enum class Stall : uint8_t {
+  None = 0,
+  OutputFull,       ///< the next unit's input queue is full
+  MemoryPort,       ///< the cache port was taken this cycle
+  MemoryFull,       ///< too many memory misses in flight (memory.max_outstanding)
+  OutstandingFull,  ///< the unit's own in-flight request limit is reached
+  SlotsFull,        ///< dispatcher: a ray waits and every slot is taken
+  kCount
+};
+inline constexpr int kStallCount = static_cast<int>(Stall::kCount);
+const char* stall_name(Stall s);
+
+/// Interval accounting for a unit whose state only changes when it operates:
+/// the state set at cycle c holds until the next set(), so cycles the top
+/// level skips are counted exactly as if they had been ticked. Work counts
+/// from the cycle it is visible to the unit (an entry pushed in cycle c from
+/// c + 1), so the count does not depend on whether the unit operated before
+/// or after its producer in cycle c.
+class Activity {
+ public:
+  /// From cycle `now` on the unit holds work (`occupied`) and, when `stall`
+  /// is not None, cannot advance it for that reason.
+  void set(uint64_t now, bool occupied, Stall stall) {
+    const uint64_t d = now - since_;
+    if (occupied_) busy_ += d;
+    stall_[static_cast<int>(stall_now_)] += d;
+    since_ = now;
+    occupied_ = occupied;
+    stall_now_ = stall;
+  }
+  void finish(uint64_t end) { set(end, false, Stall::None); }
+  /// Cycles in which the unit held at least one operation.
+  uint64_t busy() const { return busy_; }
+  /// Cycles in which it could not advance for `s`.
+  uint64_t stalled(Stall s) const { return stall_[static_cast<int>(s)]; }
+  uint64_t stalled_total() const {
+    uint64_t t = 0;
+    for (int i = 1; i < kStallCount; ++i) t += stall_[i];
+    return t;
+  }
+
+ private:
+  uint64_t since_ = 0, busy_ = 0;
+  uint64_t stall_[kStallCount] = {};
+  bool occupied_ = false;
+  Stall stall_now_ = Stall::None;
+};
+
+/// Adds busy, stall and issue counts of a unit to `stats` under units.<name>.
+void report_activity(StatSet& stats, const char* unit, const Activity& a, uint64_t ops, const char* ops_what);
+
+}  // namespace ts::rtl

@@ -1,0 +1,203 @@
+#pragma once
+// Valid/ready hand-offs between units: a bounded FIFO that behaves like a
+// registered pipeline stage. An entry pushed in cycle c is visible to the
+// consumer from c+1, and room freed by a pop in cycle c is offered to
+// producers from c+1; so what happens in a cycle does not depend on the order
+// in which the units operate in it.
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "core/error.h"
+
+namespace ts::rtl {
+
+template <class T>
+class Queue {
+ public:
+  /// Wake-ups for the top level's event list: a push makes the consumer's
+  /// next event at most the cycle after; a pop from a full queue does the
+  /// same for every producer (room for them from the next cycle). Optional.
+  void set_consumer_wake(uint64_t* w) { consumer_wake_ = w; }
+  void add_producer_wake(uint64_t* w) {
+    TS_ASSERT(producers_ < kMaxProducers, "too many producers for one queue");
+    producer_wake_[producers_++] = w;
+  }
+
+  /// Capacity in entries (>= 1).
+  void init(uint32_t capacity) {
+    TS_ASSERT(capacity >= 1, "a queue needs room for one entry");
+    cap_ = capacity;
+    buf_.assign(capacity, Entry{});
+    head_ = size_ = 0;
+  }
+  uint32_t capacity() const { return cap_; }
+  uint32_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+
+  /// Ready: room for one more entry in cycle `now`.
+  bool can_push(uint64_t now) const { return size_ + (pop_cycle_ == now ? pops_ : 0u) < cap_; }
+  /// Valid: caller checked can_push(now).
+  void push(const T& v, uint64_t now) {
+    TS_ASSERT(can_push(now), "push into a full queue");
+    uint32_t i = head_ + size_;
+    if (i >= cap_) i -= cap_;
+    buf_[i].v = v;
+    buf_[i].visible = now + 1;
+    ++size_;
+    if (consumer_wake_ && *consumer_wake_ > now + 1) *consumer_wake_ = now + 1;
+  }
+  /// An entry the consumer may take in cycle `now`.
+  bool can_pop(uint64_t now) const { return size_ != 0 && buf_[head_].visible <= now; }
+  const T& front() const { return buf_[head_].v; }
+  T pop(uint64_t now) {
+    TS_ASSERT(can_pop(now), "pop from an empty queue");
+    // Only a full queue can have refused a producer (room never grows within
+    // a cycle), so only then does the room freed here wake the producers.
+    const bool was_full = !can_push(now);
+    T v = buf_[head_].v;
+    if (++head_ == cap_) head_ = 0;
+    --size_;
+    if (pop_cycle_ != now) {
+      pop_cycle_ = now;
+      pops_ = 0;
+    }
+    ++pops_;
+    if (was_full)
+      for (uint32_t k = 0; k < producers_; ++k)
+        if (*producer_wake_[k] > now + 1) *producer_wake_[k] = now + 1;
+    return v;
+  }
+  /// The cycle the head becomes visible; kNever-like max when empty.
+  uint64_t head_visible() const { return size_ ? buf_[head_].visible : std::numeric_limits<uint64_t>::max(); }
+  /// The i-th entry from the head (diagnostics).
+  const T& at(uint32_t i) const {
+    uint32_t j = head_ + i;
+    if (j >= cap_) j -= cap_;
+    return buf_[j].v;
+  }
+
+ private:
+  struct Entry {
+    T v{};
+    uint64_t visible = 0;
+  };
+  static constexpr uint32_t kMaxProducers = 8;
+  std::vector<Entry> buf_;
+  uint32_t cap_ = 0, head_ = 0, size_ = 0;
+  uint64_t pop_cycle_ = std::numeric_limits<uint64_t>::max();
+  uint32_t pops_ = 0;
+  uint64_t* consumer_wake_ = nullptr;
+  uint64_t* producer_wake_[kMaxProducers] = {};
+  uint32_t producers_ = 0;
+};
+
+/// An unbounded-by-construction FIFO (its users hold at most one entry per
+/// ray slot): a ring that grows only while warming up.
+template <class T>
+class Fifo {
+ public:
+  void reserve(uint32_t n) {
+    if (n > buf_.size()) grow(n);
+  }
+  bool empty() const { return size_ == 0; }
+  uint32_t size() const { return size_; }
+  void push(const T& v) {
+    if (size_ == buf_.size()) grow(buf_.empty() ? 8 : static_cast<uint32_t>(buf_.size() * 2));
+    std::size_t i = head_ + size_;
+    if (i >= buf_.size()) i -= buf_.size();
+    buf_[i] = v;
+    ++size_;
+  }
+  const T& front() const { return buf_[head_]; }
+  T& front() { return buf_[head_]; }
+  const T& at(uint32_t i) const {
+    std::size_t j = head_ + i;
+    if (j >= buf_.size()) j -= buf_.size();
+    return buf_[j];
+  }
+  T pop() {
+    T v = buf_[head_];
+    if (++head_ == buf_.size()) head_ = 0;
+    --size_;
+    return v;
+  }
+
+ private:
+  void grow(uint32_t n) {
+    std::vector<T> nb(n);
+    for (uint32_t i = 0; i < size_; ++i) nb[i] = at(i);
+    buf_.swap(nb);
+    head_ = 0;
+  }
+  std::vector<T> buf_;
+  std::size_t head_ = 0;
+  uint32_t size_ = 0;
+};
+
+/// Work that completes at a known cycle, taken out in order of that cycle
+/// (then of arrival): memory replies, which hits and misses reorder. A
+/// binary heap of compact items (16 bytes for a T of up to 4 bytes).
+template <class T>
+class TimedHeap {
+ public:
+  void reserve(uint32_t n) { heap_.reserve(n); }
+  bool empty() const { return heap_.empty(); }
+  uint32_t size() const { return static_cast<uint32_t>(heap_.size()); }
+  void push(uint64_t ready, const T& v) {
+    heap_.push_back({ready, seq_++, v});
+    sift_up(heap_.size() - 1);
+  }
+  /// Cycle of the earliest entry; max when empty.
+  uint64_t top_ready() const { return heap_.empty() ? std::numeric_limits<uint64_t>::max() : heap_[0].ready; }
+  const T& top() const { return heap_[0].v; }
+  T pop() {
+    T v = heap_[0].v;
+    heap_[0] = heap_.back();
+    heap_.pop_back();
+    if (!heap_.empty()) sift_down(0);
+    return v;
+  }
+  /// Any entry (diagnostics), with its ready cycle.
+  const T& at(uint32_t i, uint64_t* ready) const {
+    *ready = heap_[i].ready;
+    return heap_[i].v;
+  }
+
+ private:
+  struct Item {
+    uint64_t ready;
+    uint32_t seq;  // arrival order for equal cycles; compared across wrap-around
+    T v;
+    bool before(const Item& o) const {
+      return ready < o.ready || (ready == o.ready && static_cast<int32_t>(seq - o.seq) < 0);
+    }
+  };
+  void sift_up(std::size_t i) {
+    const Item x = heap_[i];
+    while (i > 0) {
+      const std::size_t p = (i - 1) / 2;
+      if (!x.before(heap_[p])) break;
+      heap_[i] = heap_[p];
+      i = p;
+    }
+    heap_[i] = x;
+  }
+  void sift_down(std::size_t i) {
+    const std::size_t n = heap_.size();
+    const Item x = heap_[i];
+    for (;;) {
+      std::size_t m = 2 * i + 1;
+      if (m >= n) break;
+      if (m + 1 < n && heap_[m + 1].before(heap_[m])) ++m;
+      if (!heap_[m].before(x)) break;
+      heap_[i] = heap_[m];
+      i = m;
+    }
+    heap_[i] = x;
+  }
+  std::vector<Item> heap_;
+  uint32_t seq_ = 0;
+};
+
+}  // namespace ts::rtl

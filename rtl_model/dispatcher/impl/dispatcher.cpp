@@ -1,0 +1,209 @@
+#include "rtl_model/dispatcher/impl/dispatcher.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "core/error.h"
+#include "rtl_model/stats/stat_set.h"
+
+namespace ts::rtl {
+
+Dispatcher::Dispatcher(UnitContext& ctx, FunctionalCheck& check, RaySource& source, Queue<SlotId>* returns,
+                       Queue<SlotId>* fetch_in, Queue<SlotId>* backtrack_in)
+    : ctx_(ctx), check_(check), source_(source), returns_(*returns) {
+  out_[kFetch] = fetch_in;
+  out_[kBacktrack] = backtrack_in;
+  const Config& c = *ctx.cfg;
+  width_ = static_cast<uint32_t>(c[P::dispatcher_width]);
+  rays_per_cycle_ = static_cast<uint32_t>(c[P::dispatcher_rays_per_cycle]);
+  const uint32_t slots = static_cast<uint32_t>(ctx.slots.size());
+  free_.reserve(slots);
+  for (uint32_t i = 0; i < slots; ++i) free_.push(static_cast<SlotId>(i));
+  for (auto& w : wait_) w.reserve(slots);
+  stage_next();
+}
+
+void Dispatcher::stage_next() {
+  staged_ = source_.next(staged_rec_, staged_events_);
+  if (staged_ && staged_rec_.event_count != staged_events_.size())
+    throw UserError(fmt::format("ray {}: its record says {} events, the source gave {}", next_ray_,
+                                staged_rec_.event_count, staged_events_.size()));
+}
+
+bool Dispatcher::try_send(SlotId id, Target t, uint64_t now) {
+  Slot& s = ctx_.slots[id];
+  if (s.spill_write) {
+    // The pushed entry lies past the on-chip stack: write it out first.
+    if (now < retry_at_) {
+      if (blocked_ == Stall::None) blocked_ = Stall::MemoryPort;
+      return false;
+    }
+    MemRequest r;
+    r.addr = ctx_.amap->stack_entry(id, s.stack_index);
+    r.bytes = ctx_.amap->stack_entry_bytes;
+    r.table = Table::Stack;
+    r.write = true;
+    r.slot = id;
+    const MemReply rep = ctx_.memory->access(r, now);
+    if (!rep.taken()) {
+      if (blocked_ == Stall::None) blocked_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
+      retry_at_ = ctx_.memory->retry_cycle(rep.refused, now);
+      return false;
+    }
+    s.spill_write = false;
+    ++spill_writes_;
+    ++ctx_.progress;
+  }
+  if (!out_[t]->can_push(now)) {
+    if (blocked_ == Stall::None) blocked_ = Stall::OutputFull;
+    return false;
+  }
+  out_[t]->push(id, now);
+  ctx_.enter(id, t == kFetch ? Where::NodeFetch : Where::Backtrack, now);
+  ++ctx_.progress;
+  return true;
+}
+
+void Dispatcher::route(SlotId id, OpKind k, uint64_t now) {
+  if (k == OpKind::Done) {
+    retire(id, now);
+    return;
+  }
+  const Target t = k == OpKind::Backtrack ? kBacktrack : kFetch;
+  if (wait_[t].empty() && try_send(id, t, now)) return;
+  wait_[t].push(id);
+  ctx_.enter(id, Where::Dispatcher, now);
+}
+
+void Dispatcher::retire(SlotId id, uint64_t now) {
+  Slot& s = ctx_.slots[id];
+  const uint64_t lat = now - s.dispatch_cycle;
+  latency_sum_ += lat;
+  latency_max_ = std::max(latency_max_, lat);
+  latency_min_ = std::min(latency_min_, lat);
+  ctx_.enter(id, Where::Free, now);
+  free_.push(id);
+  --in_flight_;
+  ++retired_;
+  last_retire_ = now;
+  ++ctx_.progress;
+}
+
+void Dispatcher::admit(uint64_t now) {
+  const SlotId id = free_.pop();
+  Slot& s = ctx_.slots[id];
+  s.ray = next_ray_++;
+  s.rec_prim = staged_rec_.prim;
+  s.rec_status = staged_rec_.status;
+  ctx_.events[id].swap(staged_events_);
+  s.ev_count = static_cast<uint32_t>(ctx_.events[id].size());
+  s.dispatch_cycle = now;
+  s.where = Where::Dispatcher;
+  s.since = now;
+  ++in_flight_;
+  max_in_flight_ = std::max(max_in_flight_, in_flight_);
+  ++ctx_.progress;
+  stage_next();
+  route(id, check_.begin(id, s, ctx_.events[id].data()), now);
+}
+
+void Dispatcher::operate(uint64_t cycle) {
+  now_ = cycle;
+  const uint64_t progress0 = ctx_.progress;
+  blocked_ = Stall::None;
+  flight_integral_ += in_flight_ * (cycle - flight_since_);
+  flight_since_ = cycle;
+
+  for (int t = 0; t < kTargets; ++t) {
+    while (!wait_[t].empty()) {
+      if (!try_send(wait_[t].front(), static_cast<Target>(t), cycle)) break;
+      wait_[t].pop();
+    }
+  }
+  for (uint32_t k = 0; k < width_ && returns_.can_pop(cycle); ++k) {
+    const SlotId id = returns_.pop(cycle);
+    ++ctx_.progress;
+    ++decisions_;
+    route(id, check_.next(id, ctx_.slots[id], ctx_.events[id].data()), cycle);
+  }
+  slots_stall_ = false;
+  for (uint32_t k = 0; k < rays_per_cycle_ && staged_; ++k) {
+    if (free_.empty()) {
+      slots_stall_ = true;
+      break;
+    }
+    admit(cycle);
+  }
+  Stall st = Stall::None;
+  if (slots_stall_)
+    st = Stall::SlotsFull;
+  else if (!wait_[kFetch].empty() || !wait_[kBacktrack].empty())
+    st = blocked_ == Stall::None ? Stall::OutputFull : blocked_;
+  acted_ = ctx_.progress != progress0;
+  act_.set(cycle, in_flight_ > 0, st);
+}
+
+uint64_t Dispatcher::next_event_cycle() const {
+  uint64_t n = acted_ ? now_ + 1 : kNever;
+  if (!returns_.empty()) n = std::max(now_ + 1, returns_.head_visible());
+  for (int t = 0; t < kTargets; ++t) {
+    if (wait_[t].empty()) continue;
+    const Slot& s = ctx_.slots[wait_[t].front()];
+    if (s.spill_write)
+      n = std::min(n, std::max(now_ + 1, retry_at_));
+    else if (out_[t]->can_push(now_ + 1))
+      n = std::min(n, now_ + 1);
+  }
+  if (staged_ && !free_.empty()) n = std::min(n, now_ + 1);
+  return n;
+}
+
+int Dispatcher::oldest_slot() const {
+  int best = -1;
+  for (std::size_t i = 0; i < ctx_.slots.size(); ++i) {
+    const Slot& s = ctx_.slots[i];
+    if (s.where == Where::Free) continue;
+    if (best < 0 || s.since < ctx_.slots[best].since) best = static_cast<int>(i);
+  }
+  return best;
+}
+
+std::string Dispatcher::stuck_reason() const {
+  std::string r;
+  auto add = [&r](const std::string& s) { r += (r.empty() ? "" : "; ") + s; };
+  if (slots_stall_)
+    add(fmt::format("ray {} waits to be loaded: all {} slots hold rays (unit.ray_slots)", next_ray_, ctx_.slots.size()));
+  const char* names[kTargets] = {"node_fetch", "backtrack"};
+  for (int t = 0; t < kTargets; ++t) {
+    if (wait_[t].empty()) continue;
+    const SlotId id = wait_[t].front();
+    add(fmt::format("{} (and {} more) waits to enter {} since cycle {}: {}", ctx_.who(id), wait_[t].size() - 1,
+                    names[t], ctx_.slots[id].since,
+                    ctx_.slots[id].spill_write ? "its stack spill write is refused by the memory system"
+                                               : "that unit's input queue is full"));
+  }
+  if (!returns_.empty()) add(fmt::format("{} results wait to be taken back", returns_.size()));
+  return r;
+}
+
+void Dispatcher::finish(uint64_t end) {
+  flight_integral_ += in_flight_ * (end - flight_since_);
+  flight_since_ = end;
+  act_.finish(end);
+}
+
+void Dispatcher::report(StatSet& st) const {
+  report_activity(st, "dispatcher", act_, decisions_, "unit results turned into the next operation");
+  st.add("units.dispatcher.rays_loaded", next_ray_, "rays", "rays loaded into slots");
+  st.add("units.dispatcher.stack_spill_writes", spill_writes_, "writes", "stack entries written past the on-chip stack");
+  st.add("rays_in_flight.max", max_in_flight_, "rays", "most slots in use at once");
+  st.add_real("rays_in_flight.mean", ratio(double(flight_integral_), double(flight_since_)), "rays",
+              "slots in use, averaged over the cycles");
+  st.add_real("ray_latency.mean", ratio(double(latency_sum_), double(retired_)), "cycles",
+              "cycles from loading a ray to retiring it");
+  st.add("ray_latency.min", retired_ ? latency_min_ : 0, "cycles", "shortest ray");
+  st.add("ray_latency.max", latency_max_, "cycles", "longest ray");
+}
+
+}  // namespace ts::rtl

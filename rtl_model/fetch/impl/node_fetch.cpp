@@ -1,0 +1,126 @@
+#include "rtl_model/fetch/impl/node_fetch.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "rtl_model/stats/stat_set.h"
+
+namespace ts::rtl {
+
+NodeFetch::NodeFetch(UnitContext& ctx, Queue<SlotId>* box_in, Queue<SlotId>* leaf_in)
+    : ctx_(ctx), box_(box_in), leaf_(leaf_in) {
+  in_.init(static_cast<uint32_t>((*ctx.cfg)[P::fetch_queue_entries]));
+  max_outstanding_ = static_cast<uint32_t>((*ctx.cfg)[P::fetch_outstanding]);
+  flight_.reserve(max_outstanding_);
+  done_inner_.reserve(max_outstanding_);
+  done_leaf_.reserve(max_outstanding_);
+}
+
+void NodeFetch::operate(uint64_t c) {
+  now_ = c;
+  const uint64_t progress0 = ctx_.progress;
+  while (flight_.top_ready() <= c) {
+    const SlotId id = flight_.pop();
+    (ctx_.slots[id].op == OpKind::Inner ? done_inner_ : done_leaf_).push(id);
+  }
+  Stall st = Stall::None;
+  if (!done_inner_.empty()) {
+    if (box_->can_push(c)) {
+      const SlotId id = done_inner_.pop();
+      box_->push(id, c);
+      ctx_.enter(id, Where::BoxTest, c);
+      --outstanding_;
+      ++ctx_.progress;
+    } else {
+      st = Stall::OutputFull;
+    }
+  }
+  if (!done_leaf_.empty()) {
+    if (leaf_->can_push(c)) {
+      const SlotId id = done_leaf_.pop();
+      leaf_->push(id, c);
+      ctx_.enter(id, Where::LeafSeq, c);
+      --outstanding_;
+      ++ctx_.progress;
+    } else {
+      st = Stall::OutputFull;
+    }
+  }
+  if (in_.can_pop(c)) {
+    if (outstanding_ >= max_outstanding_) {
+      st = Stall::OutstandingFull;
+    } else if (c < retry_at_) {
+      st = refused_;
+    } else {
+      const SlotId id = in_.front();
+      const Slot& s = ctx_.slots[id];
+      MemRequest r;
+      if (s.op == OpKind::Inner) {
+        r.addr = ctx_.amap->node(s.node);
+        r.bytes = kNodeBytes;
+        r.table = Table::Nodes;
+      } else {
+        r.addr = ctx_.amap->leaf(s.node);
+        r.bytes = kLeafBytes;
+        r.table = Table::Leaves;
+      }
+      r.slot = id;
+      const MemReply rep = ctx_.memory->access(r, c);
+      if (rep.taken()) {
+        in_.pop(c);
+        flight_.push(rep.ready, id);
+        ++outstanding_;
+        ++ctx_.progress;
+        ++(s.op == OpKind::Inner ? inner_reads_ : leaf_reads_);
+      } else {
+        refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
+        retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
+        st = refused_;
+      }
+    }
+  }
+  acted_ = ctx_.progress != progress0;
+  act_.set(c, outstanding_ > 0 || in_.can_pop(c), st);
+}
+
+uint64_t NodeFetch::next_event_cycle() const {
+  uint64_t n = flight_.top_ready();
+  if (acted_) n = std::min(n, now_ + 1);
+  if (!done_inner_.empty() && box_->can_push(now_ + 1)) n = now_ + 1;
+  if (!done_leaf_.empty() && leaf_->can_push(now_ + 1)) n = now_ + 1;
+  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());  // stall state changes
+  if (!in_.empty() && outstanding_ < max_outstanding_)
+    n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
+  return n;
+}
+
+std::string NodeFetch::stuck_reason() const {
+  std::string r;
+  auto add = [&r](const std::string& s) { r += (r.empty() ? "" : "; ") + s; };
+  if (!flight_.empty()) {
+    uint64_t ready;
+    const SlotId id = flight_.at(0, &ready);
+    add(fmt::format("{} read(s) in flight; the first back is for {} ({} {}), due at cycle {}", flight_.size(),
+                    ctx_.who(id), ctx_.slots[id].op == OpKind::Inner ? "inner node" : "leaf record",
+                    ctx_.slots[id].op == OpKind::Inner ? ctx_.slots[id].node : static_cast<int32_t>(leaf_index(ctx_.slots[id].node)),
+                    ready));
+  }
+  if (!done_inner_.empty()) add(fmt::format("{} waits for room in the box-test queue", ctx_.who(done_inner_.front())));
+  if (!done_leaf_.empty()) add(fmt::format("{} waits for room in the leaf sequencer queue", ctx_.who(done_leaf_.front())));
+  if (!in_.empty()) {
+    const char* why = outstanding_ >= max_outstanding_ ? "fetch.outstanding reads are in flight"
+                      : refused_ == Stall::MemoryFull ? "memory.max_outstanding misses are in flight"
+                                                      : "the node cache port is taken";
+    add(fmt::format("{} waits to be read: {}", ctx_.who(in_.front()), why));
+  }
+  return r;
+}
+
+void NodeFetch::report(StatSet& st) const {
+  report_activity(st, "node_fetch", act_, inner_reads_ + leaf_reads_, "node and leaf-record reads issued");
+  st.add("units.node_fetch.inner_reads", inner_reads_, "reads", "inner nodes read for their child boxes");
+  st.add("units.node_fetch.leaf_reads", leaf_reads_, "reads", "leaf records read");
+}
+
+}  // namespace ts::rtl

@@ -1,0 +1,36 @@
+#pragma once
+// The leaf sequencer (see i_leaf_sequencer.h): one leaf at a time, one
+// triangle a cycle into the triangle fetch stage; it takes the next leaf in
+// the cycle after it sent the last triangle of the one before.
+#include <string>
+
+#include "rtl_model/leaf/i_leaf_sequencer.h"
+
+namespace ts::rtl {
+
+class LeafSequencer final : public ILeafSequencer {
+ public:
+  LeafSequencer(UnitContext& ctx, Queue<TriOp>* tri_fetch_in, Queue<SlotId>* returns);
+  const char* name() const override { return "leaf_sequencer"; }
+  void operate(uint64_t cycle) override;
+  uint64_t next_event_cycle() const override;
+  std::string stuck_reason() const override;
+  void finish(uint64_t end) override { act_.finish(end); }
+  void report(StatSet& stats) const override;
+  Queue<SlotId>& input() override { return in_; }
+
+ private:
+  UnitContext& ctx_;
+  Queue<SlotId> in_;
+  Queue<TriOp>* tri_;
+  Queue<SlotId>* ret_;
+  int cur_ = -1;  ///< slot whose leaf is being walked
+  uint64_t now_ = 0;
+  /// It moved work in its last cycle, so its state (busy, stalled) may be
+  /// different from the next cycle on: that cycle is an event for it.
+  bool acted_ = false;
+  Activity act_;
+  uint64_t leaves_ = 0, tris_ = 0;
+};
+
+}  // namespace ts::rtl

@@ -1,0 +1,89 @@
+#pragma once
+// The memory system: four caches (nodes, triangles, hash tables, stack
+// spills) in front of one memory channel.
+//
+// Timing. A hit is ready hit_latency cycles after it is taken. A miss is
+// found after hit_latency, reaches memory after memory.latency more, and its
+// line then crosses the channel, which moves memory.bytes_per_cycle bytes a
+// cycle and one transfer at a time: ready = max(taken + hit + latency,
+// channel free) + ceil(line / bytes per cycle). An access to a line whose
+// miss is still in flight waits for that miss (counted as a pending hit).
+// Writes (stack spills) are write-back, write-allocate without a fetch (a
+// stack entry is only read after it was written); evicting a dirty line
+// costs a channel transfer. Without a cache (size 0) every access is one
+// transfer of its own bytes.
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "rtl_model/common/queue.h"
+#include "rtl_model/config/config.h"
+#include "rtl_model/memory/i_memory.h"
+#include "rtl_model/memory/impl/cache.h"
+
+namespace ts::rtl {
+
+class MemorySystem final : public IMemory {
+ public:
+  explicit MemorySystem(const Config& c);
+
+  const char* name() const override { return "memory"; }
+  void operate(uint64_t cycle) override;
+  uint64_t next_event_cycle() const override;
+  std::string stuck_reason() const override;
+  void finish(uint64_t end) override;
+  void report(StatSet& stats) const override;
+
+  MemReply access(const MemRequest& r, uint64_t now) override;
+  /// The cycle the next read in flight comes back (kNever: none), for the
+  /// watchdog: the units waiting on memory hold their own reply times, so
+  /// the memory system itself never needs to operate.
+  uint64_t next_reply_cycle() const { return inflight_.empty() ? kNever : inflight_.front().ready; }
+  uint64_t retry_cycle(MemRefusal why, uint64_t now) const override;
+
+  /// Counters of one table.
+  struct TableStats {
+    uint64_t requests = 0, bytes = 0;          ///< accesses and the bytes they asked for
+    uint64_t hits = 0, pending_hits = 0, misses = 0;  ///< per cache line touched
+    uint64_t memory_bytes = 0;                 ///< bytes moved on the channel for it (fills, own transfers)
+    uint64_t refused_port = 0, refused_full = 0;
+  };
+  const TableStats& table_stats(Table t) const { return tables_[static_cast<int>(t)]; }
+
+ private:
+  struct CacheState {
+    Cache cache;
+    uint32_t hit_latency = 1, ports = 1;
+    uint64_t port_cycle = ~0ull;
+    uint32_t port_used = 0;
+  };
+  struct InFlight {
+    uint64_t addr;
+    Table table;
+    uint16_t slot;
+  };
+  uint64_t transfer(uint64_t earliest, uint32_t bytes);  // channel: returns the cycle the transfer ends
+  void retire(uint64_t now);
+  void cover(uint64_t from, uint64_t to);
+
+  std::array<CacheState, kCacheCount> caches_;
+  std::array<TableStats, kTableCount> tables_{};
+  uint64_t latency_, bpc_, max_outstanding_;
+  uint64_t channel_free_ = 0, channel_busy_cycles_ = 0, writeback_bytes_ = 0;
+  /// Reads on their way back from memory, in the order they come back: the
+  /// channel serves one transfer at a time, so their ready cycles only grow.
+  struct Reply {
+    uint64_t ready;
+    InFlight what;
+  };
+  Fifo<Reply> inflight_;
+  uint64_t last_reply_ = 0;
+  void add_reply(uint64_t ready, const InFlight& what);
+  uint64_t now_ = 0;
+  uint64_t max_inflight_ = 0;
+  // Busy cycles: the union of the [taken, ready) spans of the reads in
+  // flight, kept as it grows (accesses come in cycle order).
+  uint64_t busy_cycles_ = 0, covered_until_ = 0, end_ = 0;
+};
+
+}  // namespace ts::rtl

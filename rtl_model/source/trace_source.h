@@ -1,0 +1,27 @@
+#pragma once
+// Rays from a trace file, chunk by chunk (TraceReader), optionally only the
+// first N.
+#include <cstdint>
+#include <string>
+
+#include "rtl_model/source/ray_source.h"
+#include "traces/trace.h"
+
+namespace ts::rtl {
+
+class TraceRaySource final : public RaySource {
+ public:
+  /// `limit` 0: every ray of the trace.
+  TraceRaySource(const TraceReader& reader, uint64_t limit = 0);
+  bool next(RayRecord& rec, std::vector<Event>& events) override;
+  uint64_t size_hint() const override { return total_; }
+
+ private:
+  const TraceReader& reader_;
+  TraceChunk chunk_;
+  std::size_t next_chunk_ = 0, in_chunk_ = 0;
+  uint64_t given_ = 0, total_ = 0;
+  bool have_chunk_ = false;
+};
+
+}  // namespace ts::rtl

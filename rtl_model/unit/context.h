@@ -1,0 +1,45 @@
+#pragma once
+// What every unit of the model shares: the configuration, the trace's shape,
+// the address map, the slot table (each ray's registers and events), the
+// memory system, and the progress counter the watchdog reads.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "rtl_model/config/config.h"
+#include "rtl_model/memory/i_memory.h"
+#include "rtl_model/unit/address_map.h"
+#include "rtl_model/unit/slot.h"
+#include "rtl_model/unit/trace_info.h"
+#include "traces/event.h"
+
+namespace ts::rtl {
+
+struct UnitContext {
+  const Config* cfg = nullptr;
+  const TraceInfo* trace = nullptr;
+  const AddressMap* amap = nullptr;
+  std::vector<Slot> slots;                 ///< the slot table, unit.ray_slots entries
+  std::vector<std::vector<Event>> events;  ///< the events of the ray in each slot
+  IMemory* memory = nullptr;
+  /// Bumped by every unit that moves work; the watchdog fires when it stops.
+  uint64_t progress = 0;
+
+  /// "ray 12 (slot 3)", for stuck reports.
+  std::string who(SlotId id) const { return fmt::format("ray {} (slot {})", slots[id].ray, id); }
+  /// Moves slot `id` into unit `w` at cycle `now` (for stuck reports).
+  void enter(SlotId id, Where w, uint64_t now) {
+    slots[id].where = w;
+    slots[id].since = now;
+  }
+};
+
+/// A triangle to fetch and test: the slot and the triangle's index.
+struct TriOp {
+  SlotId slot = 0;
+  uint32_t tri = 0;
+};
+
+}  // namespace ts::rtl

@@ -1,0 +1,137 @@
+// bench_rtl: host speed of the cycle-level unit model, in simulated node
+// visits per host second on one core (target: at least 5 million), counted in
+// the simulating thread's CPU seconds so a loaded machine does not skew it. Builds a
+// scene (the built-in procedural one unless given), records primary rays with
+// the traversal core into memory for each method, and replays each through
+// the cycle model with the default configuration. Not a test: it prints a
+// table, and one JSON object with --json.
+//
+//   bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--json]
+//
+// Each method's rays are replayed R times (default 3); the fastest run counts,
+// so the number is the model's speed, not the machine's noise.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "bvh/bvh.h"
+#include "core/error.h"
+#include "golden/stats.h"
+#include "hash/mphf.h"
+#include "rays/rays.h"
+#include "rtl_model/config/config.h"
+#include "rtl_model/model/model.h"
+#include "rtl_model/source/record.h"
+#include "scene/scene.h"
+
+int main(int argc, char** argv) {
+  using namespace ts;
+  std::string scene_spec = "default";
+  uint32_t width = 256, height = 192;
+  bool json = false;
+  int repeat = 3;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json") {
+      json = true;
+    } else if (a == "--rays-width" && i + 1 < argc) {
+      width = static_cast<uint32_t>(std::stoul(argv[++i]));
+    } else if (a == "--rays-height" && i + 1 < argc) {
+      height = static_cast<uint32_t>(std::stoul(argv[++i]));
+    } else if (a == "--repeat" && i + 1 < argc) {
+      repeat = std::max(1, std::stoi(argv[++i]));
+    } else if (a == "-h" || a == "--help") {
+      std::printf("usage: bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--json]\n");
+      return 0;
+    } else {
+      scene_spec = a;
+    }
+  }
+  try {
+    const Scene scene = load_scene(scene_spec);
+    BuildOptions bo;
+    const Bvh bvh = build_bvh(scene, bo);
+    const PerfectHash hash = build_bvh_hash(bvh, HashOptions{});
+    SceneView view;
+    view.nodes = bvh.nodes.data();
+    view.leaves = bvh.leaves.data();
+    view.tris = bvh.tris.data();
+    view.node_parent = bvh.node_parent.data();
+    view.leaf_parent = bvh.leaf_parent.data();
+    view.node_count = static_cast<uint32_t>(bvh.nodes.size());
+    view.leaf_count = static_cast<uint32_t>(bvh.leaves.size());
+    view.tri_count = static_cast<uint32_t>(bvh.tris.size());
+    view.root = bvh.root;
+    view.depth = bvh.depth;
+    view.hash = hash.view();
+    RayOptions ro;
+    ro.width = width;
+    ro.height = height;
+    const RayBatch batch = make_rays(RayType::Primary, scene, bvh, view, ro);
+    if (!json)
+      std::printf("scene %s: %zu triangles, depth %u; %zu primary rays\n", scene_spec.c_str(), scene.triangle_count(),
+                  bvh.depth, batch.rays.size());
+
+    struct Case {
+      Method m;
+      uint32_t blocks;
+    };
+    const Case cases[] = {{Method::Hash, kBlockUncle | kBlockGrandUncle | kBlockPostponed},
+                          {Method::Hash, 0},
+                          {Method::Stack, 0},
+                          {Method::Restart, 0},
+                          {Method::Parent, 0}};
+    nlohmann::json out = nlohmann::json::array();
+    double worst = 1e300;
+    if (!json)
+      std::printf("%-36s %10s %12s %10s %8s %14s\n", "method", "visits", "cycles", "cyc/ray", "cpu s", "visits/s");
+    for (const Case& c : cases) {
+      TraversalParams prm;
+      prm.method = c.m;
+      prm.blocks = c.blocks;
+      rtl::MemoryRaySource src;
+      record_rays(view, batch.rays, prm, src);
+      const TraceHeader h = rtl::header_for(view, prm, "primary", hash.d_entry_bits, hash.t_entry_bits);
+      nlohmann::json r;
+      for (int k = 0; k < repeat; ++k) {
+        src.rewind();
+        auto model = rtl::make_model("cycle");
+        nlohmann::json rk = model->run(src, h, rtl::Config());
+        if (k == 0 || rk["sim_cpu_seconds"].get<double>() < r["sim_cpu_seconds"].get<double>()) r = std::move(rk);
+      }
+      const std::string name = c.m == Method::Hash ? fmt::format("hash[{}]", blocks_name(c.blocks)) : method_name(c.m);
+      const double vps = r["node_visits_per_second"].get<double>();
+      worst = std::min(worst, vps);
+      out.push_back({{"method", name},
+                     {"node_visits", r["traversal"]["node_visits"]},
+                     {"cycles", r["cycles"]},
+                     {"cycles_per_ray", r["cycles_per_ray"]},
+                     {"sim_seconds", r["sim_seconds"]},
+                     {"sim_cpu_seconds", r["sim_cpu_seconds"]},
+                     {"node_visits_per_second", vps},
+                     {"cycles_operated", r["host"]["cycles_operated"]}});
+      if (!json)
+        std::printf("%-36s %10llu %12llu %10.1f %8.3f %14.0f\n", name.c_str(),
+                    static_cast<unsigned long long>(r["traversal"]["node_visits"].get<uint64_t>()),
+                    static_cast<unsigned long long>(r["cycles"].get<uint64_t>()), r["cycles_per_ray"].get<double>(),
+                    r["sim_cpu_seconds"].get<double>(), vps);
+    }
+    if (json) {
+      std::cout << nlohmann::json{{"scene", scene_spec}, {"rays", batch.rays.size()}, {"results", out},
+                                  {"min_node_visits_per_second", worst}, {"target", 5e6}}
+                       .dump(2)
+                << "\n";
+    } else {
+      std::printf("slowest: %.2f M node visits/s (target 5 M)\n", worst / 1e6);
+    }
+  } catch (const UserError& e) {
+    std::fprintf(stderr, "bench_rtl: error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
