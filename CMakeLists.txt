@@ -7,6 +7,7 @@ option(TRAILSIM_CUDA "Build the CUDA kernels when nvcc is found" ON)
 option(TRAILSIM_TESTS "Build the tests (only when trailsim is the top-level project)" ON)
 option(TRAILSIM_BENCH "Build the benchmark programs" ON)
 option(TRAILSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TRAILSIM_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 set(TRAILSIM_CUDA_ARCHITECTURES "75;86;90" CACHE STRING
     "CUDA architectures to build (sm_52 for a Titan X needs CUDA 12 or older)")
 
@@ -26,6 +27,11 @@ add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-
 if(TRAILSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(TRAILSIM_FUZZ)
+  # Coverage for libFuzzer in every library the targets reach.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(embree 3 REQUIRED)
@@ -62,6 +68,11 @@ add_subdirectory(sim/cli)
 
 if(TRAILSIM_BENCH)
   add_subdirectory(tests/bench)
+endif()
+
+if(TRAILSIM_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(TRAILSIM_TESTS AND PROJECT_IS_TOP_LEVEL)

@@ -1,0 +1,3 @@
+from trailsim_analysis.cli import main
+
+raise SystemExit(main())

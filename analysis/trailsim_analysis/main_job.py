@@ -1,0 +1,401 @@
+"""The main job: every method on every ray type of one scene, checked against
+Embree, captured, replayed in every unit model, charted and reported.
+
+Steps (each one trailsim command whose --json output is kept):
+
+* ``info SCENE``: the scene, its BVH and hash map;
+* ``regs SCENE``: ptxas register report (optional: builds without CUDA have
+  none, which is not an error);
+* per ray type (primary, shadow, diffuse) and configuration (stack, restart,
+  parent, hash with uncle,grand_uncle,postponed, hash with no blocks):
+  ``check`` against Embree, ``capture`` into a trace, ``trace-info`` of the
+  trace, and ``replay`` of it in each model ``trailsim replay --help`` lists.
+
+Independent steps run in parallel (up to --jobs, default the number of
+cores). A failed step is reported with its command and stderr, the steps that
+need it are skipped, and the job exits 2; mismatches against Embree make it
+exit 1; both are shown in the report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import datetime as _dt
+import json
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from trailsim_analysis import stats as S
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+#: (method, blocks) of the configurations the main job runs; blocks None for
+#: the methods that have none.
+CONFIGS: tuple[tuple[str, str | None], ...] = (
+    ("stack", None),
+    ("restart", None),
+    ("parent", None),
+    ("hash", S.FULL_BLOCKS),
+    ("hash", "none"),
+)
+#: Run first what others wait for (info gates all, captures feed replays).
+KIND_PRIORITY = {"info": 0, "capture": 1, "replay": 2, "check": 3, "regs": 4, "trace_info": 5}
+EXIT_MISMATCH = 1
+EXIT_FAILED = 2
+
+
+@dataclass
+class Step:
+    """One trailsim command of the job."""
+
+    id: str
+    kind: str
+    argv: list[str]
+    #: JSON output file, relative to the output folder (stdout goes there).
+    out: str
+    deps: list[str] = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+    #: Exit codes that still mean "the JSON is valid" (check: 1 = mismatches).
+    ok_codes: tuple[int, ...] = (0,)
+    #: A failing optional step is noted, not counted as a failure.
+    optional: bool = False
+
+    def command(self) -> str:
+        return shlex.join(self.argv)
+
+
+@dataclass
+class Outcome:
+    step: Step
+    status: str  # "ok", "failed", "skipped", "unavailable"
+    seconds: float = 0.0
+    rc: int | None = None
+    message: str = ""
+
+
+def slug(config: str) -> str:
+    """File-name form of a configuration: hash[uncle,postponed] -> hash-uncle-postponed."""
+    return re.sub(r"[^A-Za-z0-9_]+", "-", config).strip("-")
+
+
+def parse_models(help_text: str) -> list[str]:
+    """The model names `trailsim replay --help` lists for --model. CLI11 shows
+    the IsMember choices as ``{a,b,c}`` after the option; the description reads
+    "model to run: NAME: help; NAME: help". Returns [] when neither is found."""
+    for line_no, line in enumerate(help_text.splitlines()):
+        if "--model" not in line:
+            continue
+        block = " ".join(help_text.splitlines()[line_no:line_no + 6])
+        m = re.search(r"\{([A-Za-z0-9_,\s-]+)\}", block)
+        if m:
+            names = [n.strip() for n in m.group(1).split(",") if n.strip()]
+            if names:
+                return names
+        m = re.search(r"model to run:\s*(.*)", block)
+        if m:
+            names = re.findall(r"(?:^|;\s*)([A-Za-z0-9_-]+):", m.group(1))
+            if names:
+                return names
+    return []
+
+
+def plan(trailsim: str, scene: str, width: int, height: int, models: list[str], out_dir: Path,
+         threads: int = 0, ray_types: tuple[str, ...] = S.RAY_TYPES,
+         configs: tuple[tuple[str, str | None], ...] = CONFIGS, with_regs: bool = True) -> list[Step]:
+    """The job's steps, in no particular order (deps say what waits for what).
+    Paths in the commands are under `out_dir`; `threads` goes to --threads and
+    --build-threads of the commands that take them (0: trailsim's default,
+    all cores)."""
+    out_dir = Path(out_dir)
+    t = str(threads)
+    res = ["--width", str(width), "--height", str(height)]
+    # Every other step waits for info: a scene that cannot be loaded then
+    # fails once, with one message, instead of in every command.
+    gate = ["info"]
+    steps = [Step("info", "info", [trailsim, "info", scene, "--json", "--build-threads", t],
+                  "info.json", meta={"scene": scene})]
+    if with_regs:
+        steps.append(Step("regs", "regs", [trailsim, "regs", scene, "--json", "--build-threads", t], "regs.json",
+                          deps=list(gate), meta={"scene": scene}, optional=True))
+    for ray in ray_types:
+        for method, blocks in configs:
+            cfg = S.config_key(method, blocks)
+            name = f"{ray}-{slug(cfg)}"
+            meta = {"scene": scene, "ray_type": ray, "method": method, "blocks": S.normalize_blocks(blocks),
+                    "config": cfg}
+            sel = ["--rays", ray, "--method", method] + (["--blocks", blocks] if method == "hash" else [])
+            trace = out_dir / "traces" / f"{name}.trace"
+            steps.append(Step(f"check {ray} {cfg}", "check",
+                              [trailsim, "check", scene, *sel, *res, "--threads", t, "--build-threads", t, "--json"],
+                              f"check/{name}.json", deps=list(gate), meta=dict(meta), ok_codes=(0, 1)))
+            cap = Step(f"capture {ray} {cfg}", "capture",
+                       [trailsim, "capture", scene, *sel, *res, "-o", str(trace), "--threads", t,
+                        "--build-threads", t, "--json"],
+                       f"capture/{name}.json", deps=list(gate), meta={**meta, "trace": f"traces/{name}.trace"})
+            steps.append(cap)
+            steps.append(Step(f"trace-info {ray} {cfg}", "trace_info", [trailsim, "trace-info", str(trace), "--json"],
+                              f"trace_info/{name}.json", deps=[cap.id], meta=dict(meta)))
+            for model in models:
+                steps.append(Step(f"replay {model} {ray} {cfg}", "replay",
+                                  [trailsim, "replay", str(trace), "--model", model, "--json", "--quiet"],
+                                  f"replay/{model}/{name}.json", deps=[cap.id],
+                                  meta={**meta, "model": model, "setting": "default"}))
+    ids = [s.id for s in steps]
+    assert len(ids) == len(set(ids)), "step ids must be unique"
+    return steps
+
+
+# ---------------------------------------------------------------------------
+
+class Progress:
+    """One line per finished step: count, time since the start, status."""
+
+    def __init__(self, total: int, stream=None):
+        self.total, self.done, self.t0, self._stream = total, 0, time.monotonic(), stream
+        self.lock = threading.Lock()
+
+    @property
+    def stream(self):
+        return self._stream or sys.stdout
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.t0
+
+    def line(self, text: str) -> None:
+        with self.lock:
+            print(f"[{self.elapsed():6.1f}s] {text}", file=self.stream, flush=True)
+
+    def finished(self, o: Outcome) -> None:
+        with self.lock:
+            self.done += 1
+            w = len(str(self.total))
+            extra = f" ({o.seconds:.1f}s)" if o.status in ("ok", "failed", "unavailable") else ""
+            print(f"[{self.elapsed():6.1f}s] {self.done:>{w}}/{self.total} {o.status:<11} {o.step.id}{extra}",
+                  file=self.stream, flush=True)
+            if o.status == "failed":
+                print(f"    command failed (exit {o.rc}): {o.step.command()}", file=self.stream, flush=True)
+                for ln in o.message.strip().splitlines()[-8:]:
+                    print(f"    | {ln}", file=self.stream, flush=True)
+
+
+def run_step(step: Step, out_dir: Path, timeout: float) -> Outcome:
+    """Runs one command; stdout must be one JSON object, saved to step.out;
+    stderr goes to logs/ (kept for people, never parsed)."""
+    out = out_dir / step.out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log = out_dir / "logs" / (slug(step.id) + ".stderr.txt")
+    log.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    try:
+        p = subprocess.run(step.argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout,
+                           cwd=out_dir, text=True)
+    except FileNotFoundError as err:
+        return Outcome(step, "failed", time.monotonic() - t0, None, f"cannot start: {err}")
+    except subprocess.TimeoutExpired as err:
+        stderr = err.stderr.decode(errors="replace") if isinstance(err.stderr, bytes) else (err.stderr or "")
+        log.write_text(stderr, encoding="utf-8")
+        return Outcome(step, "failed", time.monotonic() - t0, None,
+                       f"timed out after {timeout:.0f} s\n{stderr[-2000:]}")
+    dt = time.monotonic() - t0
+    log.write_text(p.stderr, encoding="utf-8")
+    bad = "unavailable" if step.optional else "failed"
+    if p.returncode not in step.ok_codes:
+        return Outcome(step, bad, dt, p.returncode, p.stderr[-3000:] or p.stdout[-3000:])
+    try:
+        data = json.loads(p.stdout)
+    except json.JSONDecodeError as err:
+        return Outcome(step, bad, dt, p.returncode, f"stdout is not JSON ({err}); stderr:\n{p.stderr[-2000:]}")
+    out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    return Outcome(step, "ok", dt, p.returncode)
+
+
+def execute(steps: list[Step], out_dir: Path, jobs: int, progress: Progress, timeout: float = 600.0,
+            runner=run_step) -> dict[str, Outcome]:
+    """Runs the steps, up to `jobs` at once, each once its deps succeeded;
+    the dependents of a failed step are skipped."""
+    by_id = {s.id: s for s in steps}
+    for s in steps:
+        for d in s.deps:
+            if d not in by_id:
+                raise ValueError(f"step {s.id!r} depends on unknown step {d!r}")
+    outcomes: dict[str, Outcome] = {}
+    pending = sorted(steps, key=lambda s: (KIND_PRIORITY.get(s.kind, 9), s.id))
+    running: dict[cf.Future, Step] = {}
+    with cf.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        while pending or running:
+            progressed = True
+            while progressed:
+                progressed = False
+                for s in list(pending):
+                    failed_dep = next((d for d in s.deps if d in outcomes and outcomes[d].status != "ok"), None)
+                    if failed_dep:
+                        pending.remove(s)
+                        o = Outcome(s, "skipped", message=f"needs {failed_dep!r}, which did not succeed")
+                        outcomes[s.id] = o
+                        progress.finished(o)
+                        progressed = True
+                    elif len(running) < max(1, jobs) and all(d in outcomes for d in s.deps):
+                        pending.remove(s)
+                        running[pool.submit(runner, s, out_dir, timeout)] = s
+                        progressed = True
+            if not running:
+                if pending:  # deps that can never finish: a bug in the plan
+                    raise RuntimeError("steps wait on each other: " + ", ".join(s.id for s in pending))
+                break
+            done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for f in done:
+                s = running.pop(f)
+                try:
+                    o = f.result()
+                except Exception as err:  # a bug in the runner: report it as the step's failure
+                    o = Outcome(s, "failed", message=f"{type(err).__name__}: {err}")
+                outcomes[s.id] = o
+                progress.finished(o)
+    return outcomes
+
+
+# ---------------------------------------------------------------------------
+
+def find_trailsim(given: str | None) -> Path:
+    """--trailsim, else $TRAILSIM, else $TRAILSIM_BUILD_DIR/bin/trailsim (build/
+    when unset), relative paths taken from the repository root."""
+    cand = given or os.environ.get("TRAILSIM")
+    if not cand:
+        cand = str(Path(os.environ.get("TRAILSIM_BUILD_DIR") or "build") / "bin" / "trailsim")
+    p = Path(cand)
+    if not p.is_absolute():
+        p = (Path.cwd() / p) if (Path.cwd() / p).exists() else REPO_ROOT / p
+    return p
+
+
+def discover_models(trailsim: Path) -> list[str]:
+    p = subprocess.run([str(trailsim), "replay", "--help"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=60)
+    return parse_models(p.stdout)
+
+
+def trailsim_version(trailsim: Path) -> str | None:
+    try:
+        p = subprocess.run([str(trailsim), "--version"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                           text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return p.stdout.strip() or None
+
+
+def write_index(out_dir: Path, steps: list[Step], outcomes: dict[str, Outcome], settings: dict,
+                version: str | None, elapsed: float) -> Path:
+    files = []
+    for s in steps:
+        o = outcomes.get(s.id)
+        if o and o.status == "ok":
+            files.append({"kind": s.kind, "path": s.out, "command": s.command(), "seconds": round(o.seconds, 3),
+                          **s.meta})
+    failures = [{"step": o.step.id, "kind": o.step.kind, "command": o.step.command(), "rc": o.rc,
+                 "message": o.message[-3000:]} for o in outcomes.values() if o.status == "failed"]
+    skipped = [{"step": o.step.id, "message": o.message} for o in outcomes.values() if o.status == "skipped"]
+    unavailable = [{"step": o.step.id, "command": o.step.command(), "rc": o.rc, "message": o.message[-1000:]}
+                   for o in outcomes.values() if o.status == "unavailable"]
+    index = {"format": S.INDEX_FORMAT, "version": S.INDEX_VERSION,
+             "created": _dt.datetime.now().isoformat(timespec="seconds"), "trailsim_version": version,
+             "settings": settings, "elapsed_seconds": round(elapsed, 2), "files": files, "failures": failures,
+             "skipped": skipped, "unavailable": unavailable}
+    p = out_dir / "index.json"
+    p.write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
+    return p
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="python -m trailsim_analysis main-job", description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scene", default="default", help="scene file or procedural scene name (default: default)")
+    ap.add_argument("--width", type=int, default=320, help="image width in pixels (default 320)")
+    ap.add_argument("--height", type=int, default=240, help="image height in pixels (default 240)")
+    ap.add_argument("--out", help="output folder (default: report-YYYYmmdd-HHMMSS/ in the repository)")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="steps run at once (default: cores)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="--threads of each trailsim command (default: cores / jobs, at least 1)")
+    ap.add_argument("--models", help="comma list of replay models (default: all that trailsim replay --help lists)")
+    ap.add_argument("--trailsim", help="trailsim binary (default: $TRAILSIM_BUILD_DIR/bin/trailsim or build/bin/trailsim)")
+    ap.add_argument("--keep-traces", action="store_true", help="keep the trace files (deleted after replay otherwise)")
+    ap.add_argument("--step-timeout", type=float, default=600.0, help="seconds one command may take (default 600)")
+    a = ap.parse_args(argv)
+    if a.width < 1 or a.height < 1:
+        ap.error("--width and --height must be at least 1")
+    if a.jobs < 1:
+        ap.error("--jobs must be at least 1")
+    return a
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = parse_args(argv)
+    t0 = time.monotonic()
+    trailsim = find_trailsim(a.trailsim)
+    if not trailsim.is_file() or not os.access(trailsim, os.X_OK):
+        print(f"main-job: no trailsim binary at {trailsim}; build it first (./scripts/build.sh), or pass --trailsim",
+              file=sys.stderr)
+        return EXIT_FAILED
+    out_dir = Path(a.out) if a.out else REPO_ROOT / f"report-{_dt.datetime.now():%Y%m%d-%H%M%S}"
+    out_dir = out_dir.resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "traces").mkdir(exist_ok=True)
+
+    if a.models:
+        models = [m.strip() for m in a.models.split(",") if m.strip()]
+    else:
+        models = discover_models(trailsim)
+        if not models:
+            print(f"main-job: '{trailsim} replay --help' lists no --model choices; replaying with 'cycle'",
+                  file=sys.stderr)
+            models = ["cycle"]
+    cores = os.cpu_count() or 1
+    threads = a.threads if a.threads is not None else max(1, cores // a.jobs)
+    steps = plan(str(trailsim), a.scene, a.width, a.height, models, out_dir, threads=threads)
+    progress = Progress(len(steps))
+    progress.line(f"main job: scene {a.scene}, {a.width}x{a.height}, models {', '.join(models)}, "
+                  f"{len(steps)} steps, {a.jobs} at once, {threads} thread(s) each -> {out_dir}")
+    outcomes = execute(steps, out_dir, a.jobs, progress, timeout=a.step_timeout)
+
+    if not a.keep_traces:
+        shutil.rmtree(out_dir / "traces", ignore_errors=True)
+    settings = {"scene": a.scene, "width": a.width, "height": a.height, "models": models, "jobs": a.jobs,
+                "threads": threads, "trailsim": str(trailsim), "traces_kept": bool(a.keep_traces)}
+    write_index(out_dir, steps, outcomes, settings, trailsim_version(trailsim), time.monotonic() - t0)
+
+    from trailsim_analysis import report  # matplotlib is slow to import: only now
+
+    progress.line("drawing charts and writing the report")
+    try:
+        html = report.write_report(out_dir)
+    except Exception as err:  # the JSON is all there: say so, and fail
+        print(f"main-job: writing the report failed: {type(err).__name__}: {err}", file=sys.stderr)
+        raise
+    # The index's elapsed time covers the commands; the report took this long more.
+    failed = [o for o in outcomes.values() if o.status == "failed"]
+    skipped = [o for o in outcomes.values() if o.status == "skipped"]
+    checks = S.load_dataset(out_dir).check_results()
+    mismatches = sum(S.number(c.get("mismatches")) or 0 for c in checks)
+    progress.line(f"done: {sum(o.status == 'ok' for o in outcomes.values())} steps ok, {len(failed)} failed, "
+                  f"{len(skipped)} skipped, {int(mismatches)} mismatches against Embree")
+    for o in failed:
+        print(f"FAILED: {o.step.id}: {o.step.command()} (exit {o.rc})", file=sys.stderr)
+    for c in checks:
+        if (S.number(c.get("mismatches")) or 0) > 0:
+            print(f"MISMATCH: {c['ray_type']} {c['config']}: {int(c['mismatches'])} of {int(c['rays'] or 0)} rays "
+                  f"differ from Embree ({c['path']})", file=sys.stderr)
+    print(f"output folder: {out_dir}")
+    print(f"report: {html}")
+    if failed:
+        return EXIT_FAILED
+    if mismatches:
+        return EXIT_MISMATCH
+    return 0

@@ -1,0 +1,316 @@
+"""The HTML report: one self-contained file (charts embedded as base64 PNG,
+tables as HTML, no external assets) from a folder of trailsim JSON files and
+its index.
+
+Order, so that it reads at a glance: status (mismatches, failed steps), the
+headline numbers (scene, triangles, depth, hash |D|/|T|, cycles per ray per
+method, lookups avoided, state bits), the charts, the tables behind them, and
+last every raw JSON file, linked and embedded.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import json
+from pathlib import Path
+from typing import Any, Iterable
+
+from trailsim_analysis import charts as C
+from trailsim_analysis import heatmap as H
+from trailsim_analysis import stats as S
+
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:1.5em auto;max-width:1200px;
+color:#222;padding:0 1em}
+h1{margin-bottom:.1em} h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:1.6em}
+.sub{color:#666;margin-top:0}
+table{border-collapse:collapse;margin:.5em 0 1em 0;font-size:.92em}
+th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right;vertical-align:top}
+th{background:#f3f3f3} td.l,th.l{text-align:left}
+.ok{background:#e8f6e8;border-left:6px solid #2e8b57;padding:.5em 1em}
+.bad{background:#fdecea;border-left:6px solid #c0392b;padding:.5em 1em}
+.cards{display:flex;flex-wrap:wrap;gap:1em}
+.card{border:1px solid #ddd;border-radius:6px;padding:.6em 1em;min-width:11em}
+.card .v{font-size:1.6em;font-weight:600} .card .k{color:#666;font-size:.85em}
+img{max-width:100%;border:1px solid #eee;margin:.4em 0}
+pre{background:#f7f7f7;padding:.6em;overflow:auto;max-height:30em;font-size:.8em}
+details{margin:.2em 0} summary{cursor:pointer}
+.na{color:#888;font-style:italic}
+"""
+
+
+def esc(x: Any) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def fmt_num(x: Any, digits: int = 1) -> str:
+    v = S.number(x)
+    if v is None:
+        return '<span class="na">n/a</span>'
+    if float(v).is_integer() and abs(v) < 1e15:
+        return f"{int(v):,}"
+    if abs(v) >= 1e5:
+        return f"{v:,.0f}"
+    return f"{v:,.{digits}f}"
+
+
+def fmt_pct(x: Any) -> str:
+    v = S.number(x)
+    return '<span class="na">n/a</span>' if v is None else f"{100 * v:.1f}%"
+
+
+def fmt_ratio(x: Any) -> str:
+    v = S.number(x)
+    return '<span class="na">n/a</span>' if v is None else f"{v:.2f}×"
+
+
+def table(headers: list[str], rows: Iterable[list[str]], left: int = 1) -> str:
+    """An HTML table; cells are HTML already (escape text with esc). The
+    first `left` columns are left-aligned."""
+    h = "".join(f'<th class="{"l" if i < left else ""}">{c}</th>' for i, c in enumerate(headers))
+    body = []
+    for r in rows:
+        body.append("<tr>" + "".join(f'<td class="{"l" if i < left else ""}">{c}</td>' for i, c in enumerate(r))
+                    + "</tr>")
+    if not body:
+        body.append(f'<tr><td class="l na" colspan="{len(headers)}">not available</td></tr>')
+    return f"<table><tr>{h}</tr>{''.join(body)}</table>"
+
+
+def img_tag(path: Path, alt: str) -> str:
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    return f'<img alt="{esc(alt)}" src="data:image/png;base64,{data}">'
+
+
+# ---------------------------------------------------------------------------
+
+def headline(ds: S.Dataset, rows: list[dict]) -> str:
+    """Scene cards, then cycles per ray, lookups avoided and state bits."""
+    out = []
+    scenes = ds.scenes()
+    for name in sorted(scenes) or ["?"]:
+        info = scenes.get(name, {})
+        hash_ = S.get(info, "hash") or {}
+        cards = [
+            ("scene", esc(name) + (f'<div class="k">{esc(S.get(info, "scene", "source"))}</div>'
+                                   if S.get(info, "scene", "source") else "")),
+            ("triangles", fmt_num(S.get(info, "scene", "triangles"))),
+            ("BVH depth", fmt_num(S.get(info, "bvh", "depth"))),
+            ("BVH nodes", fmt_num(S.get(info, "bvh", "nodes"))
+             + f'<div class="k">{fmt_num(S.get(info, "bvh", "inner_nodes"))} inner, '
+               f'{fmt_num(S.get(info, "bvh", "leaves"))} leaves</div>'),
+            ("hash |D|/|T|", (f"{S.number(hash_.get('d_over_t')):.3f}" if S.number(hash_.get("d_over_t")) is not None
+                              else '<span class="na">n/a</span>')
+             + f'<div class="k">{esc(hash_.get("scheme", ""))} {fmt_num(hash_.get("keys"))} keys, '
+               f'{fmt_num(hash_.get("bits_per_key"))} bits/key</div>'),
+        ]
+        out.append('<div class="cards">' + "".join(
+            f'<div class="card"><div class="k">{esc(k)}</div><div class="v">{v}</div></div>' for k, v in cards)
+            + "</div>")
+        srows = [r for r in rows if r["scene"] == name]
+        configs = sorted({r["config"] for r in srows}, key=S.config_sort_key)
+        rays = sorted({r["ray_type"] for r in srows}, key=lambda t: S.ray_sort_key(str(t)))
+
+        def cell(ray, cfg, key):
+            r = next((x for x in srows if x["ray_type"] == ray and x["config"] == cfg), None)
+            return r.get(key) if r else None
+
+        out.append("<h3>Cycles per ray (cycle model)</h3>")
+        out.append(table(["ray type", "rays"] + [esc(S.config_label(c)) for c in configs],
+                         ([esc(t), fmt_num(max((S.number(cell(t, c, "rays")) or 0 for c in configs), default=None))]
+                          + [fmt_num(cell(t, c, "cycles_per_ray")) for c in configs] for t in rays)))
+
+        out.append("<h3>Hash lookups avoided</h3>")
+        full, none_ = S.config_key("hash", S.FULL_BLOCKS), S.config_key("hash", "none")
+        lrows = []
+        for t in rays:
+            av = S.lookups_avoided(cell(t, full, "lookups"))
+            base = S.lookups_avoided(cell(t, none_, "lookups"))
+            nrays = S.number(cell(t, full, "rays"))
+            per = (lambda v: fmt_num(S.ratio(v, nrays), 2)) if nrays else (lambda v: '<span class="na">n/a</span>')
+            if av is None:
+                lrows.append([esc(t)] + ['<span class="na">n/a</span>'] * 6)
+                continue
+            lrows.append([esc(t), f"<b>{fmt_pct(av['avoided_fraction'])}</b>", per(av["postponed"]),
+                          per(av["uncle"]), per(av["grand_uncle"]), per(av["hash"]),
+                          per(base["hash"]) if base else '<span class="na">n/a</span>'])
+        out.append(table(["ray type", "avoided", "postponed / ray", "uncle / ray", "grand uncle / ray",
+                          "hash lookups left / ray", "hash lookups / ray without blocks"], lrows))
+
+        out.append("<h3>State per ray (bits)</h3>")
+        brows = []
+        for c in configs:
+            best = None
+            for t in rays:
+                sb = cell(t, c, "state_bits")
+                if isinstance(sb, dict) and S.number(sb.get("total")) is not None:
+                    if best is None or S.number(sb["total"]) > S.number(best["total"]):
+                        best = sb
+            if best is None:
+                brows.append([esc(S.config_label(c)), '<span class="na">n/a</span>', ""])
+            else:
+                parts = " + ".join(f"{esc(k)} {fmt_num(v)}" for k, v in best.items()
+                                   if k not in ("total", "stack_onchip"))
+                if "stack_onchip" in best:
+                    parts += f" (of the stack, {fmt_num(best['stack_onchip'])} on chip)"
+                brows.append([esc(S.config_label(c)), f"<b>{fmt_num(best['total'])}</b>", parts])
+        out.append(table(["method", "bits", "registers"], brows) +
+                   '<p class="sub">The largest over the ray types (the stack uses a different depth per ray type); '
+                   f'tree depth {fmt_num(S.get(info, "bvh", "depth"))}.</p>')
+    return "\n".join(out)
+
+
+def status_box(ds: S.Dataset, checks: list[dict]) -> str:
+    mism = [c for c in checks if (S.number(c.get("mismatches")) or 0) > 0]
+    refused = [c for c in checks if c.get("refused")]
+    failures = ds.failures
+    parts = []
+    if not checks:
+        parts.append('<div class="bad">No check against Embree in this folder.</div>')
+    elif mism:
+        total = sum(S.number(c["mismatches"]) or 0 for c in mism)
+        items = "".join(
+            f"<li>{esc(c['scene'])} / {esc(c['ray_type'])} / {esc(c['config'])}: {fmt_num(c['mismatches'])} of "
+            f"{fmt_num(c['rays'])} rays" + "".join(f"<br><code>{esc(x)}</code>" for x in c['mismatch_examples'][:5])
+            + "</li>" for c in mism)
+        parts.append(f'<div class="bad"><b>{fmt_num(total)} mismatches against Embree</b><ul>{items}</ul></div>')
+    else:
+        n = sum(S.number(c.get("rays")) or 0 for c in checks)
+        parts.append(f'<div class="ok"><b>Every result matches Embree</b>: {len(checks)} checks, '
+                     f'{fmt_num(n)} rays.</div>')
+    if refused:
+        parts.append('<div class="bad">Refused: ' + "; ".join(
+            f"{esc(c['scene'])}/{esc(c['ray_type'])}/{esc(c['config'])}: {esc(c['refused'])}" for c in refused)
+            + "</div>")
+    if failures:
+        items = "".join(f"<li><b>{esc(f.get('step'))}</b> (exit {esc(f.get('rc'))}): "
+                        f"<code>{esc(f.get('command'))}</code><pre>{esc(f.get('message', ''))}</pre></li>"
+                        for f in failures)
+        parts.append(f'<div class="bad"><b>{len(failures)} step(s) failed</b><ul>{items}</ul></div>')
+    if ds.unreadable:
+        parts.append('<div class="bad">Unreadable files: ' + "; ".join(
+            f"{esc(p)}: {esc(e)}" for p, e in ds.unreadable) + "</div>")
+    return "\n".join(parts)
+
+
+def relative_speed_table(rel: list[dict]) -> str:
+    return table(["scene", "ray type", "method", "cycles/ray", "stack cycles/ray", "speed vs stack (cycles)",
+                  "host rays/s", "stack host rays/s", "speed vs stack (host)"],
+                 ([esc(r["scene"]), esc(r["ray_type"]), esc(r["label"]), fmt_num(r["cycles_per_ray"]),
+                   fmt_num(r["baseline_cycles_per_ray"]), fmt_ratio(r["cycles_speedup"]),
+                   fmt_num(r["host_rays_per_second"]), fmt_num(r["baseline_host_rays_per_second"]),
+                   fmt_ratio(r["host_speedup"])] for r in rel), left=3)
+
+
+def speed_accuracy_table(rows: list[dict]) -> str:
+    pts = C.speed_accuracy_points(rows)
+    return table(["model", "setting", "traces", "mean error in cycles/ray", "claimed error bound",
+                  "median simulated rays/s"],
+                 ([esc(p["model"]), esc(p["setting"]), fmt_num(p["n"]), fmt_pct(p["rel_error"]),
+                   fmt_pct(p["error_bound"]), fmt_num(p["rays_per_second"])] for p in pts), left=2)
+
+
+def checks_table(checks: list[dict]) -> str:
+    return table(["scene", "ray type", "method", "rays", "mismatches", "host rays/s", "nodes/ray", "file"],
+                 ([esc(c["scene"]), esc(c["ray_type"]), esc(c["config"]), fmt_num(c["rays"]),
+                   (f'<b style="color:#c0392b">{fmt_num(c["mismatches"])}</b>' if (S.number(c["mismatches"]) or 0)
+                    else fmt_num(c["mismatches"])) if not c.get("refused") else f"refused: {esc(c['refused'])}",
+                   fmt_num(c["rays_per_second"]), fmt_num(S.ratio(c["nodes_visited"], c["rays"]), 2),
+                   f'<a href="{esc(c["path"])}">{esc(c["path"])}</a>'] for c in checks), left=3)
+
+
+def heatmap_section(ds: S.Dataset, charts_dir: Path) -> str:
+    files = [f for f in (ds.index.get("files") or []) if isinstance(f, dict) and f.get("kind") == "heatmap"]
+    if not files:
+        return '<p class="na">No heat maps in this run.</p>'
+    out = []
+    for f in files:
+        p = ds.root / f["path"]
+        try:
+            pngs = H.preview_raw(p, charts_dir / "heatmaps")
+        except (H.HeatmapFormatError, OSError, KeyError) as err:
+            out.append(f'<p class="na">{esc(f["path"])}: {esc(err)}</p>')
+            continue
+        out.extend(img_tag(png, png.name) for png in pngs)
+    return "\n".join(out)
+
+
+def raw_section(ds: S.Dataset, index_path: Path | None) -> str:
+    out = []
+    ents = sorted(ds.entries, key=lambda e: str(e.path))
+    if index_path is not None and index_path.is_file():
+        ents = [S.Entry("index", index_path, S.read_json(index_path))] + ents
+    for e in ents:
+        rel = e.path.relative_to(ds.root) if e.path.is_relative_to(ds.root) else e.path
+        text = json.dumps(e.data, indent=2)
+        out.append(f'<details><summary><a href="{esc(rel)}">{esc(rel)}</a> ({esc(e.kind)}, '
+                   f'{len(text):,} characters)</summary><pre>{esc(text)}</pre></details>')
+    return "\n".join(out) or '<p class="na">No JSON files.</p>'
+
+
+def write_report(folder: str | Path, index: str | Path | None = None, out: str | Path | None = None,
+                 title: str = "trailsim report") -> Path:
+    """Draws the charts into FOLDER/charts/ and writes FOLDER/report.html (or
+    `out`). Returns the report's path."""
+    folder = Path(folder)
+    ds = S.load_dataset(folder, index)
+    index_path = Path(index) if index else folder / "index.json"
+    charts_dir = folder / "charts"
+    rows = S.method_rows(ds)
+    checks = ds.check_results()
+    rel = S.relative_speed_rows(rows)
+    sa = S.speed_accuracy_rows(ds)
+    pngs = C.draw_all(ds, charts_dir)
+
+    settings = ds.index.get("settings") or {}
+    sub = []
+    if ds.index.get("created"):
+        sub.append(f"made {esc(ds.index['created'])}")
+    if ds.index.get("trailsim_version"):
+        sub.append(esc(ds.index["trailsim_version"]))
+    if settings.get("width") and settings.get("height"):
+        sub.append(f"{esc(settings['width'])}x{esc(settings['height'])} pixels")
+    if settings.get("models"):
+        sub.append("models: " + esc(", ".join(settings["models"])))
+    if ds.index.get("elapsed_seconds") is not None:
+        sub.append(f"{S.number(ds.index['elapsed_seconds']):.0f} s")
+    if settings.get("jobs"):
+        sub.append(f"{esc(settings['jobs'])} parallel jobs (host rays/s measured under that load)")
+
+    chart_titles = [
+        ("cycles_per_ray", "Cycles per ray"),
+        ("lookups", "Hash lookups avoided by mechanism"),
+        ("backtracks", "Backtrack distances"),
+        ("state_bits", "State bits per ray"),
+        ("relative_speed", "Relative speed against the stack"),
+        ("speed_accuracy", "Speed against accuracy of the models"),
+    ]
+    body = [
+        f"<h1>{esc(title)}</h1>",
+        f'<p class="sub">{" · ".join(sub)}</p>' if sub else "",
+        status_box(ds, checks),
+        "<h2>Headline</h2>",
+        headline(ds, rows),
+        "<h2>Charts</h2>",
+        *(f"<h3>{esc(t)}</h3>{img_tag(pngs[k], t)}" for k, t in chart_titles if k in pngs),
+        "<h2>Relative speed against the stack</h2>",
+        '<p class="sub">cycles: stack cycles/ray ÷ method cycles/ray (cycle model); host: method rays/s ÷ stack '
+        "rays/s (trailsim check, host golden model). Above 1× the method is faster.</p>",
+        relative_speed_table(rel),
+        "<h2>Speed against accuracy</h2>",
+        speed_accuracy_table(sa),
+        "<h2>Checks against Embree</h2>",
+        checks_table(checks),
+        "<h2>Heat maps</h2>",
+        heatmap_section(ds, charts_dir),
+        "<h2>Raw JSON</h2>",
+        raw_section(ds, index_path),
+        f'<p class="sub">written {esc(_dt.datetime.now().isoformat(timespec="seconds"))} by trailsim_analysis</p>',
+    ]
+    doc = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{esc(title)}</title>'
+           f"<style>{CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
+    out = Path(out) if out else folder / "report.html"
+    out.write_text(doc, encoding="utf-8")
+    return out

@@ -1,0 +1,18 @@
+// Fuzz target: glTF loading (binary .glb, and the same bytes as .gltf JSON)
+// must refuse malformed input with a UserError, never crash.
+#include <cstdint>
+
+#include "core/error.h"
+#include "fuzz_util.h"
+#include "scene/scene.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  for (const char* ext : {".glb", ".gltf"}) {
+    ts::fuzz::TempFile f(data, size, ext);
+    try {
+      ts::load_scene(f.path());
+    } catch (const ts::UserError&) {
+    }
+  }
+  return 0;
+}
