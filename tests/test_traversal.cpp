@@ -210,7 +210,7 @@ TEST(LeafOrder, SameForAllMethodsOnTheDefaultScene) {
 }
 
 // Zero mismatches against Embree, for every method and block combination.
-void expect_matches_embree(const std::string& spec, uint32_t w, uint32_t h) {
+void expect_matches_embree(const std::string& spec, uint32_t w, uint32_t h, const char* camera = nullptr) {
   const auto& b = test::built(spec);
   const SceneView v = b.view();
   EmbreeReference ref(b.scene);
@@ -218,6 +218,7 @@ void expect_matches_embree(const std::string& spec, uint32_t w, uint32_t h) {
     RayOptions o;
     o.width = w;
     o.height = h;
+    if (camera) o.camera = parse_camera(camera);
     const RayBatch batch = make_rays(t, b.scene, b.bvh, v, o);
     const auto expect = ref.trace(batch, 0);
     for (const MethodConfig& cfg : all_method_configs()) {
@@ -245,6 +246,13 @@ INSTANTIATE_TEST_SUITE_P(All, EmbreeCheck, ::testing::ValuesIn(test::shared_scen
     if (c == '.') c = '_';
   return n;
 });
+
+TEST(EmbreeCheckInside, ConferenceFromInsideTheRoom) {
+  TS_REQUIRE_SHARED_SCENES();
+  // Big floor and wall triangles seen from close by: the case where float t
+  // loses precision (sim/core/ray.h recomputes it in double).
+  expect_matches_embree(test::shared_scene("conference.glb"), 96, 72, "0,300,0,1000,200,300,0,1,0,60");
+}
 
 TEST(EmbreeCheckProcedural, ZeroMismatchesEveryMethodAndBlock) {
   for (const char* s : {"default", "hairball", "grid", "tetra"}) expect_matches_embree(s, 64, 48);

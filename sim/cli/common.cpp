@@ -145,6 +145,7 @@ nlohmann::json describe(const Prepared& p) {
                  {"attempts", h.attempts},
                  {"failed_attempts", h.log},
                  {"build_seconds", h.build_seconds},
+                 {"verify_seconds", h.verify_seconds},
                  {"build_ns_per_key", h.build_seconds * 1e9 / double(h.keys())},
                  {"verified", h.verified}};
   } else {

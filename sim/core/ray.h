@@ -68,6 +68,17 @@ TS_HD TS_INLINE RayPre precompute(const Ray& r) {
   return p;
 }
 
+// fminf/fmaxf are library calls on the host unless NaN semantics are given
+// up; no NaN reaches the slab test (rays are checked at the door, the safe
+// reciprocal never makes inf * 0), so plain compares give the same values.
+#if defined(__CUDA_ARCH__)
+TS_HD TS_INLINE float min_f(float a, float b) { return fminf(a, b); }
+TS_HD TS_INLINE float max_f(float a, float b) { return fmaxf(a, b); }
+#else
+TS_HD TS_INLINE float min_f(float a, float b) { return a < b ? a : b; }
+TS_HD TS_INLINE float max_f(float a, float b) { return a > b ? a : b; }
+#endif
+
 /// 1 + 2 gamma(3), gamma(n) = n eps / (1 - n eps) with eps = 2^-24.
 inline constexpr float kFarScale = 1.0f + 2.0f * (3.0f * 5.9604645e-8f) / (1.0f - 3.0f * 5.9604645e-8f);
 
@@ -77,10 +88,10 @@ TS_HD TS_INLINE bool box_test(const RayPre& p, const Aabb& b, float tmax, float*
   const float tx0 = (b.lo.x - p.org.x) * p.inv.x, tx1 = (b.hi.x - p.org.x) * p.inv.x;
   const float ty0 = (b.lo.y - p.org.y) * p.inv.y, ty1 = (b.hi.y - p.org.y) * p.inv.y;
   const float tz0 = (b.lo.z - p.org.z) * p.inv.z, tz1 = (b.hi.z - p.org.z) * p.inv.z;
-  const float n = fmaxf(fmaxf(fminf(tx0, tx1), fminf(ty0, ty1)), fmaxf(fminf(tz0, tz1), p.tmin));
-  const float f = fminf(fminf(fmaxf(tx0, tx1), fmaxf(ty0, ty1)), fmaxf(tz0, tz1)) * kFarScale;
+  const float n = max_f(max_f(min_f(tx0, tx1), min_f(ty0, ty1)), max_f(min_f(tz0, tz1), p.tmin));
+  const float f = min_f(min_f(max_f(tx0, tx1), max_f(ty0, ty1)), max_f(tz0, tz1)) * kFarScale;
   *tnear = n;
-  *tfar = fminf(f, tmax);
+  *tfar = min_f(f, tmax);
   return n <= *tfar;
 }
 
@@ -108,23 +119,27 @@ TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float
   const float T = U * Az + V * Bz + W * Cz;
   const float inv_det = 1.0f / det;
   float t = T * inv_det;
-  // T is a sum of large terms when the triangle is large against the
-  // distance: float cancellation can then flip the sign of a hit just behind
-  // the origin (a secondary ray leaving a big floor triangle). Where |T| is
-  // within the rounding error of its terms, t is recomputed in double from the
-  // plane equation; the inside test above is unchanged, so watertightness holds.
-  const float t_err = fabsf(U * Az) + fabsf(V * Bz) + fabsf(W * Cz);
-  if (fabsf(T) <= 1e-5f * t_err) {
+  // T sums terms of one sign when the whole triangle lies ahead of the
+  // origin. When it straddles the origin's plane (a big floor triangle seen
+  // from close by, a secondary ray leaving it), the terms cancel: float t
+  // is then off by up to 1e-3 relative, and a hit just behind the origin can
+  // even come out positive. In that case t is recomputed in double from the
+  // plane equation; the inside test above is unchanged, so watertightness
+  // holds, and host and device take the same branch.
+  const float t_sum = fabsf(U * Az) + fabsf(V * Bz) + fabsf(W * Cz);
+  if (fabsf(T) < 0.5f * t_sum) {
     const double e1x = double(tri.v1.x) - tri.v0.x, e1y = double(tri.v1.y) - tri.v0.y, e1z = double(tri.v1.z) - tri.v0.z;
     const double e2x = double(tri.v2.x) - tri.v0.x, e2y = double(tri.v2.y) - tri.v0.y, e2z = double(tri.v2.z) - tri.v0.z;
     const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
     const double ox = double(tri.v0.x) - p.org.x, oy = double(tri.v0.y) - p.org.y, oz = double(tri.v0.z) - p.org.z;
-    // dir is recovered from the shear constants: dir[kz] = 1/sz, dir[kx] = sx/sz, dir[ky] = sy/sz.
-    double d[3];
-    d[p.kz] = 1.0 / double(p.sz);
-    d[p.kx] = double(p.sx) * d[p.kz];
-    d[p.ky] = double(p.sy) * d[p.kz];
-    const double den = nx * d[0] + ny * d[1] + nz * d[2];
+    // dir is recovered from the shear constants: dir[kz] = 1/sz,
+    // dir[kx] = sx/sz, dir[ky] = sy/sz. Selects, not an indexed array, so
+    // the device keeps them in registers (no local memory).
+    const double dz = 1.0 / double(p.sz), dx = double(p.sx) * dz, dy = double(p.sy) * dz;
+    const double d0 = p.kx == 0 ? dx : (p.ky == 0 ? dy : dz);
+    const double d1 = p.kx == 1 ? dx : (p.ky == 1 ? dy : dz);
+    const double d2 = p.kx == 2 ? dx : (p.ky == 2 ? dy : dz);
+    const double den = nx * d0 + ny * d1 + nz * d2;
     if (den == 0.0) return false;
     t = static_cast<float>((nx * ox + ny * oy + nz * oz) / den);
   }

@@ -78,7 +78,7 @@ struct NullHooks {
   /// One triangle tested; hit when it became the new closest (or any) hit.
   TS_HD void tri_test(uint32_t /*tri*/, bool /*hit*/) {}
   /// A backtrack by `distance` levels (0 sibling, 1 uncle, ...) to `target`
-  /// of key `key`, found through `src`. Stack pops report distance 0.
+  /// of key `key`, found through `src` (for stack pops too).
   TS_HD void backtrack(uint32_t /*distance*/, Source /*src*/, NodeRef /*target*/, uint64_t /*key*/) {}
   /// Hash lookup reads: D[d_index], then T[t_index].
   TS_HD void hash_read(uint32_t /*d_index*/, uint32_t /*t_index*/) {}
@@ -153,8 +153,10 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
     NodeRef stack[kStackEntries];
     uint32_t sp = 0;
     NodeRef node = s.root;
-    uint64_t key = 1;  // keys are tracked for the hooks only; the stack does not need them
+    uint64_t key = 1;    // keys and levels are tracked for the hooks only;
+    uint32_t level = 0;  // the stack itself needs neither
     uint64_t key_stack[kStackEntries];
+    uint16_t level_stack[kStackEntries];
     for (;;) {
       if (!is_leaf(node)) {
         const Node& nd = s.nodes[node];
@@ -171,12 +173,14 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
               return hit;
             }
             key_stack[sp] = (key << 1) | static_cast<uint64_t>(1 - near);
+            level_stack[sp] = static_cast<uint16_t>(level + 1);
             stack[sp++] = nd.child[1 - near];
             hooks.stack_op(true, sp);
           }
           hooks.descend(nd.child[near], near, both);
           node = nd.child[near];
           key = (key << 1) | static_cast<uint64_t>(near);
+          ++level;
           continue;
         }
       } else {
@@ -189,8 +193,12 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
       if (sp == 0) return hit;
       node = stack[--sp];
       key = key_stack[sp];
+      // Distance as for the trail methods: the popped node is the sibling of
+      // the ancestor `distance` levels above the current node.
+      const uint32_t distance = level - level_stack[sp];
+      level = level_stack[sp];
       hooks.stack_op(false, sp);
-      hooks.backtrack(0, Source::Stack, node, key);
+      hooks.backtrack(distance, Source::Stack, node, key);
     }
   }
 
