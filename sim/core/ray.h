@@ -29,7 +29,7 @@ struct Hit {
   uint32_t prim = kNoHit;
   NodeRef leaf = kNoRef;  ///< leaf the hit was found in (start of a resumed ray)
   uint32_t status = 0;    ///< 0 ok; see TraversalStatus
-  uint64_t leaf_key = 0;  ///< key of that leaf
+  uint64_t leaf_key = 0;  ///< key of that leaf (0 from the stack method with hooks that track no keys)
   TS_HD bool hit() const { return prim != kNoHit; }
 };
 

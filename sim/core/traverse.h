@@ -66,6 +66,10 @@ TS_HD TS_INLINE ResumePoint resume_new_ray(NodeRef leaf, uint64_t key) {
 /// The hooks contract. Every call happens in traversal order; arguments are
 /// what the unit would see. A hooks type must provide all of these.
 struct NullHooks {
+  /// Whether the stack method must track keys and levels for this hooks
+  /// type (backtrack distances, Hit::leaf_key). NullHooks does not, so the
+  /// timing kernels hold only the 64-entry stack of references.
+  static constexpr bool kTracksKeys = false;
   /// An inner node (64 bytes at nodes[ref]) is fetched for its child boxes.
   TS_HD void node_fetch(NodeRef, uint64_t /*key*/) {}
   /// The two child boxes were tested; hit0/hit1 their outcomes.
@@ -93,6 +97,15 @@ struct NullHooks {
 };
 
 namespace detail {
+
+template <class H, class = void>
+struct TracksKeys {
+  static constexpr bool value = true;
+};
+template <class H>
+struct TracksKeys<H, decltype(void(H::kTracksKeys))> {
+  static constexpr bool value = H::kTracksKeys;
+};
 
 struct BoxPair {
   bool hit0, hit1;
@@ -150,13 +163,16 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
   const bool any_hit = prm.any_hit;
 
   if (prm.method == Method::Stack) {
+    constexpr bool kKeys = detail::TracksKeys<H>::value;
     NodeRef stack[kStackEntries];
     uint32_t sp = 0;
     NodeRef node = s.root;
-    uint64_t key = 1;    // keys and levels are tracked for the hooks only;
-    uint32_t level = 0;  // the stack itself needs neither
-    uint64_t key_stack[kStackEntries];
-    uint16_t level_stack[kStackEntries];
+    // Keys and levels serve the hooks (distances) and Hit::leaf_key only;
+    // the stack itself needs neither, and without them they compile away.
+    uint64_t key = kKeys ? 1 : 0;
+    uint32_t level = 0;
+    uint64_t key_stack[kKeys ? kStackEntries : 1];
+    uint16_t level_stack[kKeys ? kStackEntries : 1];
     for (;;) {
       if (!is_leaf(node)) {
         const Node& nd = s.nodes[node];
@@ -172,15 +188,19 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
               hit.status = kStatusStackOverflow;
               return hit;
             }
-            key_stack[sp] = (key << 1) | static_cast<uint64_t>(1 - near);
-            level_stack[sp] = static_cast<uint16_t>(level + 1);
+            if constexpr (kKeys) {
+              key_stack[sp] = (key << 1) | static_cast<uint64_t>(1 - near);
+              level_stack[sp] = static_cast<uint16_t>(level + 1);
+            }
             stack[sp++] = nd.child[1 - near];
             hooks.stack_op(true, sp);
           }
           hooks.descend(nd.child[near], near, both);
           node = nd.child[near];
-          key = (key << 1) | static_cast<uint64_t>(near);
-          ++level;
+          if constexpr (kKeys) {
+            key = (key << 1) | static_cast<uint64_t>(near);
+            ++level;
+          }
           continue;
         }
       } else {
@@ -192,11 +212,14 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
       }
       if (sp == 0) return hit;
       node = stack[--sp];
-      key = key_stack[sp];
-      // Distance as for the trail methods: the popped node is the sibling of
-      // the ancestor `distance` levels above the current node.
-      const uint32_t distance = level - level_stack[sp];
-      level = level_stack[sp];
+      uint32_t distance = 0;
+      if constexpr (kKeys) {
+        // As for the trail methods: the popped node is the sibling of the
+        // ancestor `distance` levels above the current node.
+        key = key_stack[sp];
+        distance = level - level_stack[sp];
+        level = level_stack[sp];
+      }
       hooks.stack_op(false, sp);
       hooks.backtrack(distance, Source::Stack, node, key);
     }

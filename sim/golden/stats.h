@@ -35,6 +35,7 @@ struct TraversalCounts {
 
 /// Hooks that count (and optionally record the leaves visited, in order).
 struct CountingHooks : NullHooks {
+  static constexpr bool kTracksKeys = true;
   TraversalCounts c;
   uint64_t cur_stack = 0, ray_max_stack = 0;
   std::vector<NodeRef>* leaf_order = nullptr;

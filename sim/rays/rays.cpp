@@ -46,6 +46,12 @@ uint64_t ray_seed(uint64_t seed, uint64_t index, uint64_t stream) {
   return seed * 0x9e3779b97f4a7c15ull ^ (index * 0xd1b54a32d192ed03ull) ^ (stream << 56);
 }
 
+// The primary hit's leaf key becomes the secondary ray's resume point, so
+// the stack method must track keys when it traces the primaries.
+struct KeyHooks : NullHooks {
+  static constexpr bool kTracksKeys = true;
+};
+
 Vec3 cross_safe_up(Vec3 fwd, Vec3 up) {
   Vec3 r = cross(fwd, up);
   if (length(r) < 1e-6f) r = cross(fwd, Vec3{1, 0, 0});
@@ -177,7 +183,7 @@ RayBatch secondary_rays(RayType type, const Bvh& bvh, const SceneView& view, con
   out.camera = primary.camera;
   out.light = primary.light;
   const float scene_size = length(bvh.bounds.extent());
-  NullHooks none;
+  KeyHooks none;
   TraversalParams prm;
   prm.method = Method::Stack;
   for (std::size_t i = 0; i < primary.rays.size(); ++i) {
