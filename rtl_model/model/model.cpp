@@ -4,6 +4,8 @@
 
 #include "core/error.h"
 #include "rtl_model/model/cycle_model.h"
+#include "rtl_model/model/functional_model.h"
+#include "rtl_model/model/sampled_model.h"
 
 namespace ts::rtl {
 
@@ -17,6 +19,10 @@ struct ModelEntry {
 const ModelEntry kModels[] = {
     {"cycle", "cycle-level model of every unit, cache and queue, with the functional check",
      [](const RunOptions& o) -> std::unique_ptr<Model> { return std::make_unique<CycleModel>(o); }},
+    {"functional", "event counts with fixed latencies and functional caches, no contention (fast, approximate timing)",
+     [](const RunOptions& o) -> std::unique_ptr<Model> { return std::make_unique<FunctionalModel>(o); }},
+    {"sampled", "the cycle model on a systematic sample of ray units with warm-up, with a 95% confidence interval",
+     [](const RunOptions& o) -> std::unique_ptr<Model> { return std::make_unique<SampledModel>(o, SampleOptions{}); }},
 };
 }  // namespace
 

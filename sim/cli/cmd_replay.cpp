@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "rtl_model/config/config.h"
 #include "rtl_model/model/model.h"
+#include "rtl_model/model/sampled_model.h"
 #include "rtl_model/source/trace_source.h"
 #include "rtl_model/stats/text_printer.h"
 #include "traces/trace.h"
@@ -23,6 +24,7 @@ void register_replay(CLI::App& app) {
     uint64_t rays = 0;
     bool json = false;
     bool quiet = false;
+    rtl::SampleOptions sample;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("replay", "Replay a trace in a model of the traversal unit and print its statistics");
@@ -34,6 +36,21 @@ void register_replay(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--set", a->set, "override one parameter, KEY=VALUE (e.g. memory.latency=400); may repeat");
   cmd->add_option("--rays", a->rays, "replay only the first N rays (0: all)")->capture_default_str();
+  auto* g = cmd->add_option_group("Sampled model");
+  g->add_option("--unit-rays", a->sample.unit_rays, "rays measured per sample unit")
+      ->check(CLI::Range(1u, 1u << 24))
+      ->capture_default_str();
+  g->add_option("--warmup-rays", a->sample.warmup_rays, "rays of detailed warm-up before each unit")
+      ->check(CLI::Range(0u, 1u << 24))
+      ->capture_default_str();
+  g->add_option("--units", a->sample.units, "sample units to start with (at least 2)")
+      ->check(CLI::Range(2u, 1u << 24))
+      ->capture_default_str();
+  g->add_option("--target-error", a->sample.target_error,
+                "add units until the 95% interval's relative half-width is below this (e.g. 0.01); 0: take --units once")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  g->add_option("--sample-seed", a->sample.seed, "seed of the sample's phase")->capture_default_str();
   cmd->add_flag("--json", a->json, "print one JSON object");
   cmd->add_flag("--quiet", a->quiet, "no progress lines on stderr");
   cmd->callback([a]() {
@@ -59,7 +76,15 @@ void register_replay(CLI::App& app) {
                                   total ? 100.0 * double(done) / double(total) : 0.0, double(done) / s / 1e3));
       };
     }
-    auto model = rtl::make_model(a->model, opt);
+    std::unique_ptr<rtl::Model> model;
+    std::unique_ptr<rtl::RayStore> store;
+    if (a->model == "sampled") {
+      // Seek to the units in the file; with --rays, sample the first N rays.
+      store = a->rays ? rtl::memory_ray_store(source) : rtl::trace_ray_store(reader);
+      model = std::make_unique<rtl::SampledModel>(opt, a->sample, store.get());
+    } else {
+      model = rtl::make_model(a->model, opt);
+    }
     nlohmann::json j = model->run(source, h, cfg);
     j["trace"] = h.to_json();
     j["trace"]["file"] = a->file;

@@ -1,0 +1,91 @@
+// The three models of the unit behind `trailsim replay --model`: functional
+// counts equal the cycle model's, the sampled model's interval covers the
+// cycle model's answer, and --target-error stops below its target.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_util.h"
+
+namespace {
+
+std::string run(const std::string& args) {
+  const std::string cmd = std::string(TRAILSIM_BINARY) + " " + args + " 2>/dev/null";
+  std::unique_ptr<FILE, int (*)(FILE*)> p(popen(cmd.c_str(), "r"), pclose);
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p.get())) > 0) out.append(buf, n);
+  return out;
+}
+
+nlohmann::json replay(const std::string& trace, const std::string& extra) {
+  return nlohmann::json::parse(run("replay " + trace + " --json --quiet " + extra));
+}
+
+// One capture per (method, rays), shared by the tests of this file.
+const std::string& trace(const std::string& method, const std::string& rays, const std::string& size) {
+  static std::map<std::string, std::string> made;
+  const std::string key = method + "-" + rays + "-" + size;
+  auto& path = made[key];
+  if (path.empty()) {
+    path = (std::filesystem::temp_directory_path() /
+            ("trailsim_models_" + std::to_string(::getpid()) + "_" + key + ".trace"))
+               .string();
+    const std::string wh = size == "small" ? "--width 48 --height 36" : "--width 128 --height 96";
+    const std::string blocks = method == "hash" ? "--blocks uncle,grand_uncle,postponed" : "";
+    run("capture default --rays " + rays + " --method " + method + " " + blocks + " " + wh + " -o " + path);
+  }
+  return path;
+}
+
+TEST(Models, FunctionalCountsEqualCycleCounts) {
+  for (const char* method : {"stack", "restart", "parent", "hash"}) {
+    for (const char* rays : {"primary", "diffuse"}) {
+      const std::string t = trace(method, rays, "small");
+      const auto c = replay(t, "--model cycle");
+      const auto f = replay(t, "--model functional");
+      EXPECT_EQ(f["rays"], c["rays"]);
+      EXPECT_EQ(f["lookups"], c["lookups"]) << method << " " << rays;
+      EXPECT_EQ(f["backtracks"], c["backtracks"]) << method << " " << rays;
+      for (const char* k : {"node_fetches", "leaves", "node_visits", "box_tests", "descends"})
+        EXPECT_EQ(f["traversal"][k], c["traversal"][k]) << method << " " << rays << " " << k;
+      EXPECT_EQ(f["state_bits_per_ray"], c["state_bits_per_ray"]) << method;
+      // Only the timing differs, and it must be a real number of cycles.
+      EXPECT_GT(f["cycles"].get<double>(), 0.0);
+    }
+  }
+}
+
+TEST(Models, SampledIntervalCoversTheCycleModelOn19Of20Seeds) {
+  const std::string t = trace("hash", "diffuse", "large");
+  const double truth = replay(t, "--model cycle")["cycles_per_ray"].get<double>();
+  int covered = 0;
+  for (int seed = 1; seed <= 20; ++seed) {
+    const auto s = replay(t, "--model sampled --units 16 --unit-rays 128 --warmup-rays 64 --sample-seed " +
+                                 std::to_string(seed));
+    const double lo = s["interval"][0].get<double>(), hi = s["interval"][1].get<double>();
+    if (lo <= truth && truth <= hi) ++covered;
+    EXPECT_EQ(s["model"], "sampled");
+    EXPECT_GT(s["rays_detailed"].get<double>(), 0.0);
+  }
+  EXPECT_GE(covered, 19) << "cycle model: " << truth << " cycles/ray";
+}
+
+TEST(Models, TargetErrorStopsBelowItsTarget) {
+  const std::string t = trace("hash", "diffuse", "large");
+  for (double target : {0.2, 0.05}) {
+    const auto s = replay(t, "--model sampled --units 4 --unit-rays 64 --warmup-rays 32 --target-error " +
+                                 std::to_string(target));
+    EXPECT_LE(s["error_bound"].get<double>(), target) << s.dump();
+  }
+}
+
+}  // namespace
