@@ -4,6 +4,7 @@
   report     write report.html from a folder of trailsim JSON files (+ index.json)
   charts     draw the charts of such a folder as PNG files
   heatmap    PNG previews of a raw float32 heat map (see analysis/README.md)
+  sweep      run a parameter sweep (YAML) of replays on Dask; table and charts (sweep --help)
 """
 
 from __future__ import annotations
@@ -68,7 +69,17 @@ def _main_job(argv: list[str]) -> int:
     return main_job.main(argv)
 
 
-COMMANDS = {"main-job": _main_job, "report": _report, "charts": _charts, "heatmap": _heatmap}
+def _sweep(argv: list[str]) -> int:
+    from trailsim_analysis import sweep
+    return sweep.main(argv)
+
+
+def _speed_accuracy(argv: list[str]) -> int:
+    from trailsim_analysis import speed_accuracy
+    return speed_accuracy.main(argv)
+
+
+COMMANDS = {"speed-accuracy": _speed_accuracy, "main-job": _main_job, "report": _report, "charts": _charts, "heatmap": _heatmap, "sweep": _sweep}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <ctime>
 #include <map>
+#include <memory>
 
 #include "core/error.h"
 #include "rtl_model/model/cycle_model.h"
@@ -22,16 +23,47 @@ double thread_cpu_seconds() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
-// Rays [begin, end) of a trace: reads only the chunks they lie in.
+// Rays of a trace, chunk by chunk: only the chunks a unit lies in are read,
+// and the last few are kept, since a unit's warm-up, measured rays and event
+// count read the same chunks three times.
+class TraceStore final : public RayStore {
+ public:
+  explicit TraceStore(const TraceReader& r) : r_(r) {}
+  uint64_t size() const override { return r_.header().ray_count; }
+  uint64_t total_events() const override { return r_.event_count(); }
+  std::unique_ptr<RaySource> range(uint64_t b, uint64_t e) const override;
+  /// The chunk holding `ray`.
+  std::shared_ptr<const TraceChunk> chunk_of(uint64_t ray) const {
+    std::size_t lo = 0, hi = r_.chunk_count();
+    while (hi - lo > 1) {  // chunks are in ray order
+      const std::size_t mid = (lo + hi) / 2;
+      if (r_.chunk_info(mid).first_ray <= ray) lo = mid;
+      else hi = mid;
+    }
+    for (const auto& [i, c] : cache_)
+      if (i == lo) return c;
+    auto c = std::make_shared<TraceChunk>();
+    r_.read_chunk(lo, *c);
+    if (cache_.size() >= 4) cache_.erase(cache_.begin());
+    cache_.push_back({lo, c});
+    return c;
+  }
+
+ private:
+  const TraceReader& r_;
+  mutable std::vector<std::pair<std::size_t, std::shared_ptr<const TraceChunk>>> cache_;
+};
+
 class TraceRangeSource final : public RaySource {
  public:
-  TraceRangeSource(const TraceReader& r, uint64_t begin, uint64_t end) : r_(r), next_(begin), end_(end) {}
+  TraceRangeSource(const TraceStore& s, uint64_t begin, uint64_t end) : s_(s), next_(begin), end_(end) {}
   bool next(RayRecord& rec, std::vector<Event>& events) override {
     if (next_ >= end_) return false;
-    if (!loaded_ || next_ < chunk_.first_ray || next_ >= chunk_.first_ray + chunk_.rays.size()) load(next_);
-    const std::size_t i = next_ - chunk_.first_ray;
-    rec = chunk_.rays[i];
-    const auto evs = chunk_.events_of(i);
+    if (!chunk_ || next_ < chunk_->first_ray || next_ >= chunk_->first_ray + chunk_->rays.size())
+      chunk_ = s_.chunk_of(next_);
+    const std::size_t i = next_ - chunk_->first_ray;
+    rec = chunk_->rays[i];
+    const auto evs = chunk_->events_of(i);
     events.assign(evs.begin(), evs.end());
     ++next_;
     return true;
@@ -39,35 +71,14 @@ class TraceRangeSource final : public RaySource {
   uint64_t size_hint() const override { return end_ > next_ ? end_ - next_ : 0; }
 
  private:
-  void load(uint64_t ray) {
-    // Chunks are in ray order: binary search on first_ray.
-    std::size_t lo = 0, hi = r_.chunk_count();
-    while (hi - lo > 1) {
-      const std::size_t mid = (lo + hi) / 2;
-      if (r_.chunk_info(mid).first_ray <= ray) lo = mid;
-      else hi = mid;
-    }
-    r_.read_chunk(lo, chunk_);
-    loaded_ = true;
-  }
-  const TraceReader& r_;
+  const TraceStore& s_;
   uint64_t next_, end_;
-  TraceChunk chunk_;
-  bool loaded_ = false;
+  std::shared_ptr<const TraceChunk> chunk_;
 };
 
-class TraceStore final : public RayStore {
- public:
-  explicit TraceStore(const TraceReader& r) : r_(r) {}
-  uint64_t size() const override { return r_.header().ray_count; }
-  uint64_t total_events() const override { return r_.event_count(); }
-  std::unique_ptr<RaySource> range(uint64_t b, uint64_t e) const override {
-    return std::make_unique<TraceRangeSource>(r_, b, e);
-  }
-
- private:
-  const TraceReader& r_;
-};
+std::unique_ptr<RaySource> TraceStore::range(uint64_t b, uint64_t e) const {
+  return std::make_unique<TraceRangeSource>(*this, b, e);
+}
 
 class MemoryStore final : public RayStore {
  public:
