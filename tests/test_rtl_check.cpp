@@ -259,14 +259,22 @@ TEST(RtlCheck, SkippingMatchesTickingOnAnEmbreeTree) {
                                   {"tri", {{"fetch_outstanding", 2}, {"issue_interval", 2}}},
                                   {"dispatcher", {{"return_entries", 2}}},
                                   {"memory", {{"max_outstanding", 3}, {"bytes_per_cycle", 16}}}};
-  for (Method m : {Method::Hash, Method::Stack, Method::Parent}) {
+  const nlohmann::json slow = {{"unit", {{"ray_slots", 5}}},
+                               {"hash", {{"placement", "sram"}, {"issue_interval", 3}, {"queue_entries", 1}}},
+                               {"box", {{"issue_interval", 2}, {"latency", 3}}},
+                               {"backtrack", {{"latency", 5}, {"queue_entries", 1}}},
+                               {"leaf", {{"queue_entries", 1}}},
+                               {"tri", {{"latency", 1}, {"queue_entries", 1}, {"fetch_queue_entries", 1}}},
+                               {"dispatcher", {{"width", 1}, {"rays_per_cycle", 2}}},
+                               {"memory", {{"latency", 3}, {"bytes_per_cycle", 1}}}};
+  for (Method m : {Method::Hash, Method::Stack, Method::Parent, Method::Restart}) {
     TraversalParams prm;
     prm.method = m;
     prm.blocks = kBlockUncle | kBlockPostponed;
     Workload w;
     record_rays(s.view, std::span<const Ray>(s.rays).first(120), prm, w.source);
     w.header = header_for(s.view, prm, "primary");
-    for (const nlohmann::json& base : {nlohmann::json::object(), cramped}) {
+    for (const nlohmann::json& base : {nlohmann::json::object(), cramped, slow}) {
       nlohmann::json a = base, b = base;
       a["sim"]["fast_forward"] = 1;
       b["sim"]["fast_forward"] = 0;

@@ -3,6 +3,7 @@
 // refused when too narrow, hash tables refused when they do not fit on chip.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 
 #include "rtl_model/config/config.h"
@@ -169,8 +170,10 @@ TEST(RtlConfig, TheModelRefusesATraceItsRegistersCannotHold) {
 }
 
 TEST(RtlConfig, OnlyExistingModelsAreOffered) {
-  EXPECT_EQ(model_names(), std::vector<std::string>{"cycle"});
-  EXPECT_THROW(make_model("sampled"), UserError);
+  const std::vector<std::string> names = model_names();
+  EXPECT_NE(std::find(names.begin(), names.end(), "cycle"), names.end());
+  for (const std::string& n : names) EXPECT_EQ(make_model(n)->name(), n);  // every name offered can be made
+  EXPECT_THROW(make_model("no-such-model"), UserError);
   EXPECT_STREQ(make_model("cycle")->name(), "cycle");
 }
 

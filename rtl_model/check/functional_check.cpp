@@ -74,14 +74,10 @@ void FunctionalCheck::fail(const Slot& s, SlotId id, const Event* ev, uint32_t a
   throw UserError(fmt::format("trace check failed: ray {} (slot {}), {}: {}", s.ray, id, where, what));
 }
 
-const Event& FunctionalCheck::expect_event(const Slot& s, SlotId id, const Event* ev, EventKind k,
-                                           const char* context) const {
+void FunctionalCheck::fail_expected(const Slot& s, SlotId id, const Event* ev, EventKind k, const char* context) const {
   if (s.ev >= s.ev_count)
     fail(s, id, ev, s.ev, fmt::format("expected a {} event ({}), but the ray's events end", event_kind_name(uint8_t(k)), context));
-  const Event& e = ev[s.ev];
-  if (e.kind != static_cast<uint8_t>(k))
-    fail(s, id, ev, s.ev, fmt::format("expected a {} event ({})", event_kind_name(uint8_t(k)), context));
-  return e;
+  fail(s, id, ev, s.ev, fmt::format("expected a {} event ({})", event_kind_name(uint8_t(k)), context));
 }
 
 OpKind FunctionalCheck::begin(SlotId id, Slot& s, const Event* ev) {

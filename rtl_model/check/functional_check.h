@@ -63,8 +63,15 @@ class FunctionalCheck {
   OpKind visit(SlotId id, Slot& s, const Event* ev, NodeRef expect, const char* why);
   OpKind backtrack_or_end(SlotId id, Slot& s, const Event* ev);
   OpKind finish(SlotId id, Slot& s, const Event* ev);
-  [[noreturn]] void fail(const Slot& s, SlotId id, const Event* ev, uint32_t at, const std::string& what) const;
-  const Event& expect_event(const Slot& s, SlotId id, const Event* ev, EventKind k, const char* context) const;
+  [[noreturn, gnu::cold, gnu::noinline]] void fail(const Slot& s, SlotId id, const Event* ev, uint32_t at,
+                                                   const std::string& what) const;
+  [[noreturn, gnu::cold, gnu::noinline]] void fail_expected(const Slot& s, SlotId id, const Event* ev, EventKind k,
+                                                            const char* context) const;
+  /// The slot's next event, which must be of kind k (else fail_expected).
+  const Event& expect_event(const Slot& s, SlotId id, const Event* ev, EventKind k, const char* context) const {
+    if (s.ev >= s.ev_count || ev[s.ev].kind != static_cast<uint8_t>(k)) fail_expected(s, id, ev, k, context);
+    return ev[s.ev];
+  }
 
   TraceInfo t_;
   RegisterWidths w_;

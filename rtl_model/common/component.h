@@ -27,10 +27,13 @@ class IComponent {
   virtual void operate(uint64_t cycle) = 0;
 
   /// Contract: the earliest cycle after the last operate() at which this
-  /// unit could do anything, given what every unit has done up to and
-  /// including that cycle (hand-offs become visible one cycle after they are
-  /// made, so this is well defined once all units have operated). kNever
-  /// when it only waits for others.
+  /// unit could do anything, or change its accounting state, given the state
+  /// of every unit as it stands (kNever when it only waits for others). The
+  /// top level asks right after the unit operated; what other units do later
+  /// reaches it through the queues' wake-ups (a push wakes the consumer for
+  /// the next cycle, a pop from a full queue its producers), so a unit
+  /// learns of its neighbours only through queues, and of memory through the
+  /// reply cycles (and retry cycles) it keeps itself.
   virtual uint64_t next_event_cycle() const = 0;
 
   /// Why the unit is waiting, in words a user can act on (which ray, which
@@ -60,10 +63,13 @@ const char* stall_name(Stall s);
 
 /// Interval accounting for a unit whose state only changes when it operates:
 /// the state set at cycle c holds until the next set(), so cycles the top
-/// level skips are counted exactly as if they had been ticked. Work counts
-/// from the cycle it is visible to the unit (an entry pushed in cycle c from
-/// c + 1), so the count does not depend on whether the unit operated before
-/// or after its producer in cycle c.
+/// level skips are counted exactly as if they had been ticked. A unit that
+/// operated in cycle c records its state for c and, as things stand, for
+/// c + 1 on (set_now_and_next): if nothing happens it is not operated in
+/// c + 1, and the state it would have computed there is already counted.
+/// Work counts from the cycle it is visible to the unit (an entry pushed in
+/// cycle c from c + 1), so the count does not depend on whether the unit
+/// operated before or after its producer in cycle c.
 class Activity {
  public:
   /// From cycle `now` on the unit holds work (`occupied`) and, when `stall`
@@ -75,6 +81,12 @@ class Activity {
     since_ = now;
     occupied_ = occupied;
     stall_now_ = stall;
+  }
+  /// set(now, ...) and then, from now + 1 on, the state the unit will be in
+  /// unless something happens (equal states: one interval).
+  void set_now_and_next(uint64_t now, bool occupied, Stall stall, bool next_occupied, Stall next_stall) {
+    set(now, occupied, stall);
+    if (next_occupied != occupied || next_stall != stall) set(now + 1, next_occupied, next_stall);
   }
   void finish(uint64_t end) { set(end, false, Stall::None); }
   /// Cycles in which the unit held at least one operation.

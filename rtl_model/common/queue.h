@@ -4,11 +4,21 @@
 // consumer from c+1, and room freed by a pop in cycle c is offered to
 // producers from c+1; so what happens in a cycle does not depend on the order
 // in which the units operate in it.
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <vector>
 
 #include "core/error.h"
+
+// Checks of the queues' own contracts (a full push, an empty pop): bugs of
+// the model, checked in debug builds; release builds run them in the
+// hottest loop of the simulator, so there they compile away.
+#ifdef NDEBUG
+#define TS_QUEUE_ASSERT(cond, msg) ((void)0)
+#else
+#define TS_QUEUE_ASSERT(cond, msg) TS_ASSERT(cond, msg)
+#endif
 
 namespace ts::rtl {
 
@@ -39,7 +49,7 @@ class Queue {
   bool can_push(uint64_t now) const { return size_ + (pop_cycle_ == now ? pops_ : 0u) < cap_; }
   /// Valid: caller checked can_push(now).
   void push(const T& v, uint64_t now) {
-    TS_ASSERT(can_push(now), "push into a full queue");
+    TS_QUEUE_ASSERT(can_push(now), "push into a full queue");
     uint32_t i = head_ + size_;
     if (i >= cap_) i -= cap_;
     buf_[i].v = v;
@@ -51,7 +61,7 @@ class Queue {
   bool can_pop(uint64_t now) const { return size_ != 0 && buf_[head_].visible <= now; }
   const T& front() const { return buf_[head_].v; }
   T pop(uint64_t now) {
-    TS_ASSERT(can_pop(now), "pop from an empty queue");
+    TS_QUEUE_ASSERT(can_pop(now), "pop from an empty queue");
     // Only a full queue can have refused a producer (room never grows within
     // a cycle), so only then does the room freed here wake the producers.
     const bool was_full = !can_push(now);
@@ -198,6 +208,115 @@ class TimedHeap {
   }
   std::vector<Item> heap_;
   uint32_t seq_ = 0;
+};
+
+/// Work that completes at a known cycle, like TimedHeap, for owners that
+/// take every entry out in the cycle it is ready (the model's units do: a
+/// reply's cycle is one of their events). Entries due within kBuckets cycles
+/// sit in a ring of per-cycle FIFOs found through a bitmap; later ones in a
+/// TimedHeap. Taken out in order of cycle, then of arrival, as from a
+/// TimedHeap, at a fraction of the cost (no data-dependent sifting).
+template <class T>
+class TimingWheel {
+ public:
+  static constexpr uint32_t kBuckets = 512;  // a power of two
+  static constexpr uint32_t kNone = 0xffffffffu;
+
+  void reserve(uint32_t n) {
+    pool_.reserve(n);
+    free_.reserve(n);
+  }
+  bool empty() const { return size_ == 0; }
+  uint32_t size() const { return size_; }
+
+  /// Adds an entry ready at `ready` (> now: after the owner's current cycle).
+  void push(uint64_t ready, const T& v, uint64_t now) {
+    TS_QUEUE_ASSERT(ready > now, "an entry must be ready after the cycle it is added in");
+    uint32_t idx;
+    if (!free_.empty()) {
+      idx = free_.back();
+      free_.pop_back();
+      pool_[idx] = Node{v, kNone};
+    } else {
+      idx = static_cast<uint32_t>(pool_.size());
+      pool_.push_back(Node{v, kNone});
+    }
+    ++size_;
+    if (ready - now >= kBuckets) {
+      far_.push(ready, idx);
+      return;
+    }
+    const uint32_t b = static_cast<uint32_t>(ready) & (kBuckets - 1);
+    Bucket& k = buckets_[b];
+    if (k.head == kNone) {
+      k.head = k.tail = idx;
+      k.ready = ready;
+      bits_[b >> 6] |= 1ull << (b & 63);
+    } else {
+      TS_QUEUE_ASSERT(k.ready == ready, "timing wheel: an entry was not taken out in its cycle");
+      pool_[k.tail].next = idx;
+      k.tail = idx;
+    }
+    if (ready < wheel_min_) wheel_min_ = ready;
+  }
+  /// Cycle of the earliest entry; max when empty.
+  uint64_t top_ready() const { return std::min(wheel_min_, far_.top_ready()); }
+  /// Takes out the earliest entry (an entry that waited beyond the wheel
+  /// first: it arrived before any wheel entry of the same cycle).
+  T pop() {
+    --size_;
+    if (!far_.empty() && far_.top_ready() <= wheel_min_) return release(far_.pop());
+    const uint32_t b = static_cast<uint32_t>(wheel_min_) & (kBuckets - 1);
+    Bucket& k = buckets_[b];
+    const uint32_t idx = k.head;
+    k.head = pool_[idx].next;
+    if (k.head == kNone) {
+      k.tail = kNone;
+      bits_[b >> 6] &= ~(1ull << (b & 63));
+      wheel_min_ = next_from(b);
+    }
+    return release(idx);
+  }
+  /// The earliest entry (diagnostics), with its cycle.
+  const T& top(uint64_t* ready) const {
+    *ready = top_ready();
+    if (!far_.empty() && far_.top_ready() <= wheel_min_) return pool_[far_.top()].v;
+    return pool_[buckets_[static_cast<uint32_t>(wheel_min_) & (kBuckets - 1)].head].v;
+  }
+
+ private:
+  struct Node {
+    T v;
+    uint32_t next;
+  };
+  T release(uint32_t idx) {
+    free_.push_back(idx);
+    return pool_[idx].v;
+  }
+  // The cycle of the first non-empty bucket after `b` (they are all later
+  // than b's cycle and within the wheel), or max.
+  uint64_t next_from(uint32_t b) const {
+    constexpr uint32_t kWords = kBuckets / 64;
+    uint32_t w = b >> 6;
+    uint64_t word = bits_[w] & (~0ull << (b & 63));
+    for (uint32_t k = 0; k <= kWords; ++k) {
+      if (word) return buckets_[(w << 6) | static_cast<uint32_t>(__builtin_ctzll(word))].ready;
+      w = (w + 1) & (kWords - 1);
+      word = bits_[w];
+    }
+    return std::numeric_limits<uint64_t>::max();
+  }
+  struct Bucket {
+    uint32_t head = kNone, tail = kNone;
+    uint64_t ready = 0;
+  };
+  std::vector<Node> pool_;
+  std::vector<uint32_t> free_;
+  Bucket buckets_[kBuckets];
+  uint64_t bits_[kBuckets / 64] = {};
+  TimedHeap<uint32_t> far_;
+  uint64_t wheel_min_ = std::numeric_limits<uint64_t>::max();
+  uint32_t size_ = 0;
 };
 
 }  // namespace ts::rtl

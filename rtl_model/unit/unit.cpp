@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "core/error.h"
@@ -95,9 +96,7 @@ uint64_t Unit::run(const RunOptions& opt) {
     if (fast_forward) {
       // Only the components whose next event is due, in order_'s order.
       auto step = [cycle, next](auto* c, int i) {
-        if (next[i] > cycle) return;
-        c->operate(cycle);
-        next[i] = c->next_event_cycle();
+        if (next[i] <= cycle) next[i] = c->step(cycle);
       };
       step(disp_, 0);
       step(fetch_, 1);
@@ -116,12 +115,12 @@ uint64_t Unit::run(const RunOptions& opt) {
       seen = ctx_.progress;
       last_progress = cycle;
     }
-    if (dispatcher_->finished()) break;
+    if (disp_->finished()) break;
     uint64_t next_cycle = cycle + 1;
     if (fast_forward) {
-      next_cycle = kNever;
-      for (std::size_t i = 0; i < n; ++i)
-        if (next[i] < next_cycle) next_cycle = next[i];
+      // Branch-free minimum of the nine entries (the memory system's is kNever).
+      next_cycle = std::min(std::min(std::min(next[0], next[1]), std::min(next[2], next[3])),
+                            std::min(std::min(next[4], next[5]), std::min(next[6], std::min(next[7], next[8]))));
       TS_ASSERT(next_cycle > cycle,
                 fmt::format("a unit's next event at cycle {} is not after the current cycle {}", next_cycle, cycle));
     }

@@ -19,12 +19,16 @@ using namespace ts;
 int main(int argc, char** argv) {
   bool json = false;
   int repeat = 3;
+  // The plain scheme grows |D| one attempt at a time and each failed attempt
+  // is a full build, near quadratic at high load: minutes on the dragon.
+  std::size_t plain_max_keys = 400000;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--json")) json = true;
     else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--plain-max-keys") && i + 1 < argc) plain_max_keys = std::strtoull(argv[++i], nullptr, 10);
     else if (!std::strcmp(argv[i], "--help")) {
-      std::puts("bench_bvh_hash [--json] [--repeat N] [SCENE...]");
+      std::puts("bench_bvh_hash [--json] [--repeat N] [--plain-max-keys N (default 400000)] [SCENE...]");
       return 0;
     } else scenes.push_back(argv[i]);
   }
@@ -63,7 +67,8 @@ int main(int argc, char** argv) {
         double best = 1e30;
         PerfectHash h;
         std::string err;
-        for (int r = 0; r < repeat && err.empty(); ++r) {
+        for (int r = 0; r < repeat && err.empty() && !(scheme == HashScheme::Plain && bvh.node_count() > plain_max_keys);
+             ++r) {
           try {
             h = build_bvh_hash(bvh, o);
             best = std::min(best, h.build_seconds);
@@ -72,6 +77,11 @@ int main(int argc, char** argv) {
           }
         }
         const char* name = hash_scheme_name(scheme);
+        if (scheme == HashScheme::Plain && bvh.node_count() > plain_max_keys) {
+          row[name] = {{"skipped", fmt::format("{} keys > --plain-max-keys {}", bvh.node_count(), plain_max_keys)}};
+          cols[1] = fmt::format("skipped: {} keys > --plain-max-keys", bvh.node_count());
+          continue;
+        }
         if (!err.empty()) {
           row[name] = {{"error", err}};
           cols[scheme == HashScheme::Plain] = fmt::format("failed: {}", err);
@@ -93,6 +103,7 @@ int main(int argc, char** argv) {
                                  std::filesystem::path(spec).filename().string(), s.triangle_count(), bvh.node_count(),
                                  bvh.depth, best_bvh, cols[0], cols[1]);
       }
+      std::cout.flush();
     } catch (const std::exception& e) {
       std::cerr << spec << ": " << e.what() << "\n";
       return 1;

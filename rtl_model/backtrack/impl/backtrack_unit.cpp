@@ -56,8 +56,6 @@ MemRequest BacktrackUnit::walk_read(SlotId id) const {
 
 void BacktrackUnit::operate(uint64_t c) {
   now_ = c;
-  const uint64_t progress0 = ctx_.progress;
-  Stall st = Stall::None;
   while (walk_flight_.top_ready() <= c) {
     const SlotId id = walk_flight_.pop();
     Slot& s = ctx_.slots[id];
@@ -75,62 +73,57 @@ void BacktrackUnit::operate(uint64_t c) {
     else
       to_ret_.push(id);
   }
-  if (!walk_wait_.empty()) {
-    if (c < retry_at_) {
-      st = refused_;
-    } else {
+  if (!walk_wait_.empty() && c >= retry_at_) {
+    {
       const SlotId id = walk_wait_.front();
       const MemReply rep = ctx_.memory->access(walk_read(id), c);
       if (rep.taken()) {
         walk_wait_.pop();
-        walk_flight_.push(rep.ready, id);
+        walk_flight_.push(rep.ready, id, c);
         ++walk_reads_;
         ++ctx_.progress;
       } else {
         refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
         retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
-        st = refused_;
       }
     }
   }
-  if (!to_ret_.empty()) {
-    if (ret_->can_push(c)) {
-      const SlotId id = to_ret_.pop();
-      ret_->push(id, c);
-      ctx_.enter(id, Where::Dispatcher, c);
-      ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
-    }
+  if (!to_ret_.empty() && ret_->can_push(c)) {
+    const SlotId id = to_ret_.pop();
+    ret_->push(id, c);
+    ctx_.enter(id, Where::Dispatcher, c);
+    ++ctx_.progress;
   }
-  if (!to_hash_.empty()) {
-    if (hash_->can_push(c)) {
-      const SlotId id = to_hash_.pop();
-      hash_->push(id, c);
-      ctx_.enter(id, Where::Hash, c);
-      ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
-    }
+  if (!to_hash_.empty() && hash_->can_push(c)) {
+    const SlotId id = to_hash_.pop();
+    hash_->push(id, c);
+    ctx_.enter(id, Where::Hash, c);
+    ++ctx_.progress;
   }
   if (in_.can_pop(c) && pipe_.can_issue(c)) {
     pipe_.issue(in_.pop(c), c);
     ++ctx_.progress;
   }
-  acted_ = ctx_.progress != progress0;
-  act_.set(c, in_.can_pop(c) || !pipe_.empty() || !walk_wait_.empty() || !walk_flight_.empty() || !to_ret_.empty() ||
-                  !to_hash_.empty(),
-           st);
+  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
+}
+
+bool BacktrackUnit::occupied(uint64_t t) const {
+  return in_.can_pop(t) || !pipe_.empty() || !walk_wait_.empty() || !walk_flight_.empty() || !to_ret_.empty() ||
+         !to_hash_.empty();
+}
+
+Stall BacktrackUnit::stall(uint64_t t) const {
+  if (!walk_wait_.empty() && t < retry_at_) return refused_;
+  if ((!to_ret_.empty() && !ret_->can_push(t)) || (!to_hash_.empty() && !hash_->can_push(t))) return Stall::OutputFull;
+  return Stall::None;
 }
 
 uint64_t BacktrackUnit::next_event_cycle() const {
   uint64_t n = walk_flight_.top_ready();
-  if (acted_) n = std::min(n, now_ + 1);
   if (!pipe_.empty()) n = std::min(n, std::max(now_ + 1, pipe_.head_done_cycle()));
   if (!walk_wait_.empty()) n = std::min(n, std::max(now_ + 1, retry_at_));
   if (!to_ret_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
   if (!to_hash_.empty() && hash_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
-  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());
   if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
   return n;
 }
@@ -140,7 +133,7 @@ std::string BacktrackUnit::stuck_reason() const {
   auto add = [&r](const std::string& s) { r += (r.empty() ? "" : "; ") + s; };
   if (!walk_flight_.empty()) {
     uint64_t ready;
-    const SlotId id = walk_flight_.at(0, &ready);
+    const SlotId id = walk_flight_.top(&ready);
     add(fmt::format("{} walk read(s) in flight; the first back is for {} ({} walk, read {} of {}), due at cycle {}",
                     walk_flight_.size(), ctx_.who(id), source_name(ctx_.slots[id].src), ctx_.slots[id].step + 1,
                     ctx_.slots[id].op_n, ready));
@@ -159,6 +152,11 @@ void BacktrackUnit::report(StatSet& st) const {
   report_activity(st, "backtrack", act_, pipe_.issued(), "backtracks computed (ctz, shift, xor; stack pops)");
   st.add("units.backtrack.walk_reads", walk_reads_, "reads",
          "memory reads of restart descents, parent climbs and spilled stack pops");
+}
+
+uint64_t BacktrackUnit::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -18,12 +18,19 @@ class BacktrackUnit final : public IBacktrack {
   const char* name() const override { return "backtrack"; }
   void operate(uint64_t cycle) override;
   uint64_t next_event_cycle() const override;
+  /// operate(cycle), then next_event_cycle(): one direct call for the clock
+  /// loop, with both inlined.
+  uint64_t step(uint64_t cycle);
   std::string stuck_reason() const override;
   void finish(uint64_t end) override { act_.finish(end); }
   void report(StatSet& stats) const override;
   Queue<SlotId>& input() override { return in_; }
 
  private:
+  /// The unit's state in cycle t after it acted (t = the cycle operated, or
+  /// the next one, as it stands): for the interval accounting.
+  bool occupied(uint64_t t) const;
+  Stall stall(uint64_t t) const;
   MemRequest walk_read(SlotId id) const;
 
   UnitContext& ctx_;
@@ -32,11 +39,8 @@ class BacktrackUnit final : public IBacktrack {
   Queue<SlotId>* hash_;
   Pipeline<SlotId> pipe_;
   Fifo<SlotId> walk_wait_, to_ret_, to_hash_;
-  TimedHeap<SlotId> walk_flight_;
+  TimingWheel<SlotId> walk_flight_;
   uint64_t now_ = 0, retry_at_ = 0;
-  /// It moved work in its last cycle, so its state (busy, stalled) may be
-  /// different from the next cycle on: that cycle is an event for it.
-  bool acted_ = false;
   Stall refused_ = Stall::None;
   Activity act_;
   uint64_t walk_reads_ = 0;

@@ -15,28 +15,27 @@ BoxTest::BoxTest(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), out_(ret
 
 void BoxTest::operate(uint64_t c) {
   now_ = c;
-  const uint64_t progress0 = ctx_.progress;
-  Stall st = Stall::None;
-  if (pipe_.head_done(c)) {
-    if (out_->can_push(c)) {
-      const SlotId id = pipe_.retire();
-      out_->push(id, c);
-      ctx_.enter(id, Where::Dispatcher, c);
-      ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
-    }
+  if (pipe_.head_done(c) && out_->can_push(c)) {
+    const SlotId id = pipe_.retire();
+    out_->push(id, c);
+    ctx_.enter(id, Where::Dispatcher, c);
+    ++ctx_.progress;
   }
   if (in_.can_pop(c) && pipe_.can_issue(c)) {
     pipe_.issue(in_.pop(c), c);
     ++ctx_.progress;
   }
-  acted_ = ctx_.progress != progress0;
-  act_.set(c, !pipe_.empty() || in_.can_pop(c), st);
+  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
+}
+
+bool BoxTest::occupied(uint64_t t) const { return !pipe_.empty() || in_.can_pop(t); }
+
+Stall BoxTest::stall(uint64_t t) const {
+  return pipe_.head_done(t) && !out_->can_push(t) ? Stall::OutputFull : Stall::None;
 }
 
 uint64_t BoxTest::next_event_cycle() const {
-  uint64_t n = acted_ ? now_ + 1 : kNever;
+  uint64_t n = kNever;
   if (!pipe_.empty()) {
     const uint64_t d = pipe_.head_done_cycle();
     if (d > now_)
@@ -44,7 +43,6 @@ uint64_t BoxTest::next_event_cycle() const {
     else if (out_->can_push(now_ + 1))
       n = now_ + 1;
   }
-  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());
   if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
   return n;
 }
@@ -62,6 +60,11 @@ std::string BoxTest::stuck_reason() const {
 
 void BoxTest::report(StatSet& st) const {
   report_activity(st, "box_test", act_, pipe_.issued(), "nodes whose two child boxes were tested");
+}
+
+uint64_t BoxTest::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

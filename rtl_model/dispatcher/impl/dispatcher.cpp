@@ -36,7 +36,7 @@ bool Dispatcher::try_send(SlotId id, Target t, uint64_t now) {
   if (s.spill_write) {
     // The pushed entry lies past the on-chip stack: write it out first.
     if (now < retry_at_) {
-      if (blocked_ == Stall::None) blocked_ = Stall::MemoryPort;
+      if (blocked_ == Stall::None) blocked_ = spill_refused_;
       return false;
     }
     MemRequest r;
@@ -47,7 +47,8 @@ bool Dispatcher::try_send(SlotId id, Target t, uint64_t now) {
     r.slot = id;
     const MemReply rep = ctx_.memory->access(r, now);
     if (!rep.taken()) {
-      if (blocked_ == Stall::None) blocked_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
+      spill_refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
+      if (blocked_ == Stall::None) blocked_ = spill_refused_;
       retry_at_ = ctx_.memory->retry_cycle(rep.refused, now);
       return false;
     }
@@ -110,7 +111,6 @@ void Dispatcher::admit(uint64_t now) {
 
 void Dispatcher::operate(uint64_t cycle) {
   now_ = cycle;
-  const uint64_t progress0 = ctx_.progress;
   blocked_ = Stall::None;
   flight_integral_ += in_flight_ * (cycle - flight_since_);
   flight_since_ = cycle;
@@ -140,12 +140,24 @@ void Dispatcher::operate(uint64_t cycle) {
     st = Stall::SlotsFull;
   else if (!wait_[kFetch].empty() || !wait_[kBacktrack].empty())
     st = blocked_ == Stall::None ? Stall::OutputFull : blocked_;
-  acted_ = ctx_.progress != progress0;
-  act_.set(cycle, in_flight_ > 0, st);
+  act_.set_now_and_next(cycle, in_flight_ > 0, st, in_flight_ > 0, stall_from(cycle + 1));
+}
+
+Stall Dispatcher::stall_from(uint64_t t) const {
+  if (staged_ && free_.empty()) return Stall::SlotsFull;
+  for (int k = 0; k < kTargets; ++k) {
+    if (wait_[k].empty()) continue;
+    if (ctx_.slots[wait_[k].front()].spill_write) {
+      if (t < retry_at_) return spill_refused_;
+    } else if (!out_[k]->can_push(t)) {
+      return Stall::OutputFull;
+    }
+  }
+  return Stall::None;
 }
 
 uint64_t Dispatcher::next_event_cycle() const {
-  uint64_t n = acted_ ? now_ + 1 : kNever;
+  uint64_t n = kNever;
   if (!returns_.empty()) n = std::max(now_ + 1, returns_.head_visible());
   for (int t = 0; t < kTargets; ++t) {
     if (wait_[t].empty()) continue;
@@ -204,6 +216,11 @@ void Dispatcher::report(StatSet& st) const {
               "cycles from loading a ray to retiring it");
   st.add("ray_latency.min", retired_ ? latency_min_ : 0, "cycles", "shortest ray");
   st.add("ray_latency.max", latency_max_, "cycles", "longest ray");
+}
+
+uint64_t Dispatcher::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

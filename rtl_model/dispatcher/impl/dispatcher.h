@@ -27,6 +27,9 @@ class Dispatcher final : public IDispatcher {
   const char* name() const override { return "dispatcher"; }
   void operate(uint64_t cycle) override;
   uint64_t next_event_cycle() const override;
+  /// operate(cycle), then next_event_cycle(): one direct call for the clock
+  /// loop, with both inlined.
+  uint64_t step(uint64_t cycle);
   std::string stuck_reason() const override;
   void finish(uint64_t end) override;
   void report(StatSet& stats) const override;
@@ -44,6 +47,9 @@ class Dispatcher final : public IDispatcher {
   void route(SlotId id, OpKind k, uint64_t now);
   bool try_send(SlotId id, Target t, uint64_t now);  // false: the ray must wait
   void retire(SlotId id, uint64_t now);
+  /// The stall from cycle t on, as things stand (the accounting of the cycles
+  /// after one it operated in).
+  Stall stall_from(uint64_t t) const;
 
   UnitContext& ctx_;
   FunctionalCheck& check_;
@@ -61,11 +67,9 @@ class Dispatcher final : public IDispatcher {
 
   uint32_t width_, rays_per_cycle_;
   uint64_t now_ = 0;
-  /// It moved work in its last cycle, so its state (busy, stalled) may be
-  /// different from the next cycle on: that cycle is an event for it.
-  bool acted_ = false;
   Stall blocked_ = Stall::None;      ///< why the oldest waiting ray could not be sent this cycle
   uint64_t retry_at_ = 0;           ///< a refused spill write is retried from this cycle
+  Stall spill_refused_ = Stall::MemoryPort;  ///< why it was refused
   bool slots_stall_ = false;
 
   // Counters.

@@ -19,40 +19,26 @@ NodeFetch::NodeFetch(UnitContext& ctx, Queue<SlotId>* box_in, Queue<SlotId>* lea
 
 void NodeFetch::operate(uint64_t c) {
   now_ = c;
-  const uint64_t progress0 = ctx_.progress;
   while (flight_.top_ready() <= c) {
     const SlotId id = flight_.pop();
     (ctx_.slots[id].op == OpKind::Inner ? done_inner_ : done_leaf_).push(id);
   }
-  Stall st = Stall::None;
-  if (!done_inner_.empty()) {
-    if (box_->can_push(c)) {
-      const SlotId id = done_inner_.pop();
-      box_->push(id, c);
-      ctx_.enter(id, Where::BoxTest, c);
-      --outstanding_;
-      ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
-    }
+  if (!done_inner_.empty() && box_->can_push(c)) {
+    const SlotId id = done_inner_.pop();
+    box_->push(id, c);
+    ctx_.enter(id, Where::BoxTest, c);
+    --outstanding_;
+    ++ctx_.progress;
   }
-  if (!done_leaf_.empty()) {
-    if (leaf_->can_push(c)) {
-      const SlotId id = done_leaf_.pop();
-      leaf_->push(id, c);
-      ctx_.enter(id, Where::LeafSeq, c);
-      --outstanding_;
-      ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
-    }
+  if (!done_leaf_.empty() && leaf_->can_push(c)) {
+    const SlotId id = done_leaf_.pop();
+    leaf_->push(id, c);
+    ctx_.enter(id, Where::LeafSeq, c);
+    --outstanding_;
+    ++ctx_.progress;
   }
-  if (in_.can_pop(c)) {
-    if (outstanding_ >= max_outstanding_) {
-      st = Stall::OutstandingFull;
-    } else if (c < retry_at_) {
-      st = refused_;
-    } else {
+  if (in_.can_pop(c) && outstanding_ < max_outstanding_ && c >= retry_at_) {
+    {
       const SlotId id = in_.front();
       const Slot& s = ctx_.slots[id];
       MemRequest r;
@@ -69,27 +55,35 @@ void NodeFetch::operate(uint64_t c) {
       const MemReply rep = ctx_.memory->access(r, c);
       if (rep.taken()) {
         in_.pop(c);
-        flight_.push(rep.ready, id);
+        flight_.push(rep.ready, id, c);
         ++outstanding_;
         ++ctx_.progress;
         ++(s.op == OpKind::Inner ? inner_reads_ : leaf_reads_);
       } else {
         refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
         retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
-        st = refused_;
       }
     }
   }
-  acted_ = ctx_.progress != progress0;
-  act_.set(c, outstanding_ > 0 || in_.can_pop(c), st);
+  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
+}
+
+bool NodeFetch::occupied(uint64_t t) const { return outstanding_ > 0 || in_.can_pop(t); }
+
+Stall NodeFetch::stall(uint64_t t) const {
+  if (in_.can_pop(t)) {
+    if (outstanding_ >= max_outstanding_) return Stall::OutstandingFull;
+    if (t < retry_at_) return refused_;
+  }
+  if ((!done_inner_.empty() && !box_->can_push(t)) || (!done_leaf_.empty() && !leaf_->can_push(t)))
+    return Stall::OutputFull;
+  return Stall::None;
 }
 
 uint64_t NodeFetch::next_event_cycle() const {
   uint64_t n = flight_.top_ready();
-  if (acted_) n = std::min(n, now_ + 1);
   if (!done_inner_.empty() && box_->can_push(now_ + 1)) n = now_ + 1;
   if (!done_leaf_.empty() && leaf_->can_push(now_ + 1)) n = now_ + 1;
-  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());  // stall state changes
   if (!in_.empty() && outstanding_ < max_outstanding_)
     n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
   return n;
@@ -100,7 +94,7 @@ std::string NodeFetch::stuck_reason() const {
   auto add = [&r](const std::string& s) { r += (r.empty() ? "" : "; ") + s; };
   if (!flight_.empty()) {
     uint64_t ready;
-    const SlotId id = flight_.at(0, &ready);
+    const SlotId id = flight_.top(&ready);
     add(fmt::format("{} read(s) in flight; the first back is for {} ({} {}), due at cycle {}", flight_.size(),
                     ctx_.who(id), ctx_.slots[id].op == OpKind::Inner ? "inner node" : "leaf record",
                     ctx_.slots[id].op == OpKind::Inner ? ctx_.slots[id].node : static_cast<int32_t>(leaf_index(ctx_.slots[id].node)),
@@ -121,6 +115,11 @@ void NodeFetch::report(StatSet& st) const {
   report_activity(st, "node_fetch", act_, inner_reads_ + leaf_reads_, "node and leaf-record reads issued");
   st.add("units.node_fetch.inner_reads", inner_reads_, "reads", "inner nodes read for their child boxes");
   st.add("units.node_fetch.leaf_reads", leaf_reads_, "reads", "leaf records read");
+}
+
+uint64_t NodeFetch::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

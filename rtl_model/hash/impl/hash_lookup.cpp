@@ -22,15 +22,15 @@ HashLookup::HashLookup(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), re
   done_.reserve(slots);
 }
 
-Stall HashLookup::issue(ReadStage& st, Table table, uint64_t now) {
-  if (st.wait.empty()) return Stall::None;
+void HashLookup::issue(ReadStage& st, Table table, uint64_t now) {
+  if (st.wait.empty()) return;
   const SlotId id = st.wait.front();
   uint64_t ready;
   if (sram_) {
     // One read per cycle from each on-chip table: no memory traffic.
     ready = now + sram_latency_;
   } else {
-    if (now < st.retry_at) return st.refused;
+    if (now < st.retry_at) return;
     const Slot& s = ctx_.slots[id];
     MemRequest r;
     r.table = table;
@@ -46,55 +46,56 @@ Stall HashLookup::issue(ReadStage& st, Table table, uint64_t now) {
     if (!rep.taken()) {
       st.refused = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
       st.retry_at = ctx_.memory->retry_cycle(rep.refused, now);
-      return st.refused;
+      return;
     }
     ready = rep.ready;
   }
   st.wait.pop();
-  st.flight.push(ready, id);
+  st.flight.push(ready, id, now);
   ++st.reads;
   ++ctx_.progress;
-  return Stall::None;
 }
 
 void HashLookup::operate(uint64_t c) {
   now_ = c;
-  const uint64_t progress0 = ctx_.progress;
   while (t_.flight.top_ready() <= c) done_.push(t_.flight.pop());
   while (d_.flight.top_ready() <= c) t_.wait.push(d_.flight.pop());
   while (arith_.head_done(c)) d_.wait.push(arith_.retire());
-  Stall st = issue(t_, Table::HashT, c);
-  const Stall sd = issue(d_, Table::HashD, c);
-  if (st == Stall::None) st = sd;
-  if (!done_.empty()) {
-    if (ret_->can_push(c)) {
-      const SlotId id = done_.pop();
-      ret_->push(id, c);
-      ctx_.enter(id, Where::Dispatcher, c);
-      ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
-    }
+  issue(t_, Table::HashT, c);
+  issue(d_, Table::HashD, c);
+  if (!done_.empty() && ret_->can_push(c)) {
+    const SlotId id = done_.pop();
+    ret_->push(id, c);
+    ctx_.enter(id, Where::Dispatcher, c);
+    ++ctx_.progress;
   }
   if (in_.can_pop(c) && arith_.can_issue(c)) {
     arith_.issue(in_.pop(c), c);
     ++ctx_.progress;
   }
-  acted_ = ctx_.progress != progress0;
-  act_.set(c,
-           in_.can_pop(c) || !arith_.empty() || !d_.wait.empty() || !d_.flight.empty() || !t_.wait.empty() ||
-               !t_.flight.empty() || !done_.empty(),
-           st);
+  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
+}
+
+bool HashLookup::occupied(uint64_t t) const {
+  return in_.can_pop(t) || !arith_.empty() || !d_.wait.empty() || !d_.flight.empty() || !t_.wait.empty() ||
+         !t_.flight.empty() || !done_.empty();
+}
+
+Stall HashLookup::stall(uint64_t t) const {
+  if (!sram_) {
+    if (!t_.wait.empty() && t < t_.retry_at) return t_.refused;
+    if (!d_.wait.empty() && t < d_.retry_at) return d_.refused;
+  }
+  if (!done_.empty() && !ret_->can_push(t)) return Stall::OutputFull;
+  return Stall::None;
 }
 
 uint64_t HashLookup::next_event_cycle() const {
   uint64_t n = std::min(d_.flight.top_ready(), t_.flight.top_ready());
-  if (acted_) n = std::min(n, now_ + 1);
   if (!arith_.empty()) n = std::min(n, std::max(now_ + 1, arith_.head_done_cycle()));
   if (!d_.wait.empty()) n = std::min(n, std::max(now_ + 1, sram_ ? 0 : d_.retry_at));
   if (!t_.wait.empty()) n = std::min(n, std::max(now_ + 1, sram_ ? 0 : t_.retry_at));
   if (!done_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
-  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());
   if (!in_.empty() && !arith_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), arith_.next_issue()}));
   return n;
 }
@@ -105,12 +106,12 @@ std::string HashLookup::stuck_reason() const {
   const char* where = sram_ ? "on-chip SRAM" : "memory";
   if (!d_.flight.empty()) {
     uint64_t ready;
-    const SlotId id = d_.flight.at(0, &ready);
+    const SlotId id = d_.flight.top(&ready);
     add(fmt::format("{} D read(s) in flight from {}; one for {} is due at cycle {}", d_.flight.size(), where, ctx_.who(id), ready));
   }
   if (!t_.flight.empty()) {
     uint64_t ready;
-    const SlotId id = t_.flight.at(0, &ready);
+    const SlotId id = t_.flight.top(&ready);
     add(fmt::format("{} T read(s) in flight from {}; one for {} is due at cycle {}", t_.flight.size(), where, ctx_.who(id), ready));
   }
   if (!d_.wait.empty()) add(fmt::format("{} waits to read D (the hash cache refuses)", ctx_.who(d_.wait.front())));
@@ -125,6 +126,11 @@ void HashLookup::report(StatSet& st) const {
   report_activity(st, "hash_lookup", act_, arith_.issued(), "lookups started");
   st.add("units.hash_lookup.d_reads", d_.reads, "reads", sram_ ? "D reads from on-chip SRAM" : "D reads through the hash cache");
   st.add("units.hash_lookup.t_reads", t_.reads, "reads", sram_ ? "T reads from on-chip SRAM" : "T reads through the hash cache");
+}
+
+uint64_t HashLookup::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -17,20 +17,28 @@ class HashLookup final : public IHashLookup {
   const char* name() const override { return "hash_lookup"; }
   void operate(uint64_t cycle) override;
   uint64_t next_event_cycle() const override;
+  /// operate(cycle), then next_event_cycle(): one direct call for the clock
+  /// loop, with both inlined.
+  uint64_t step(uint64_t cycle);
   std::string stuck_reason() const override;
   void finish(uint64_t end) override { act_.finish(end); }
   void report(StatSet& stats) const override;
   Queue<SlotId>& input() override { return in_; }
 
  private:
+  /// The unit's state in cycle t after it acted (t = the cycle operated, or
+  /// the next one, as it stands): for the interval accounting.
+  bool occupied(uint64_t t) const;
+  Stall stall(uint64_t t) const;
   struct ReadStage {
     Fifo<SlotId> wait;
-    TimedHeap<SlotId> flight;
+    TimingWheel<SlotId> flight;
     uint64_t retry_at = 0, reads = 0;
     Stall refused = Stall::None;
   };
-  /// Offers the head of `st`'s wait list as a read of `table`; returns the stall, if any.
-  Stall issue(ReadStage& st, Table table, uint64_t now);
+  /// Offers the head of `st`'s wait list as a read of `table` (a refusal
+  /// sets its retry cycle).
+  void issue(ReadStage& st, Table table, uint64_t now);
 
   UnitContext& ctx_;
   Queue<SlotId> in_;
@@ -41,9 +49,6 @@ class HashLookup final : public IHashLookup {
   bool sram_;
   uint64_t sram_latency_;
   uint64_t now_ = 0;
-  /// It moved work in its last cycle, so its state (busy, stalled) may be
-  /// different from the next cycle on: that cycle is an event for it.
-  bool acted_ = false;
   Activity act_;
 };
 

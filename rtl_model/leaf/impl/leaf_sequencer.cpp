@@ -15,8 +15,6 @@ LeafSequencer::LeafSequencer(UnitContext& ctx, Queue<TriOp>* tri_fetch_in, Queue
 
 void LeafSequencer::operate(uint64_t c) {
   now_ = c;
-  const uint64_t progress0 = ctx_.progress;
-  Stall st = Stall::None;
   if (cur_ < 0 && in_.can_pop(c)) {
     cur_ = in_.pop(c);
     Slot& s = ctx_.slots[cur_];
@@ -35,8 +33,6 @@ void LeafSequencer::operate(uint64_t c) {
         ctx_.enter(id, Where::Dispatcher, c);
         cur_ = -1;
         ++ctx_.progress;
-      } else {
-        st = Stall::OutputFull;
       }
     } else if (tri_->can_push(c)) {
       const Event& e = ctx_.events[id][s.op_ev + s.step];
@@ -48,16 +44,21 @@ void LeafSequencer::operate(uint64_t c) {
         ctx_.enter(id, Where::TriFetch, c);
         cur_ = -1;
       }
-    } else {
-      st = Stall::OutputFull;
     }
   }
-  acted_ = ctx_.progress != progress0;
-  act_.set(c, cur_ >= 0 || in_.can_pop(c), st);
+  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
+}
+
+bool LeafSequencer::occupied(uint64_t t) const { return cur_ >= 0 || in_.can_pop(t); }
+
+Stall LeafSequencer::stall(uint64_t t) const {
+  if (cur_ < 0) return Stall::None;
+  const Slot& s = ctx_.slots[cur_];
+  return (s.op_n == 0 ? ret_->can_push(t) : tri_->can_push(t)) ? Stall::None : Stall::OutputFull;
 }
 
 uint64_t LeafSequencer::next_event_cycle() const {
-  uint64_t n = acted_ ? now_ + 1 : kNever;
+  uint64_t n = kNever;
   if (cur_ >= 0) {
     const Slot& s = ctx_.slots[cur_];
     const bool room = s.op_n == 0 ? ret_->can_push(now_ + 1) : tri_->can_push(now_ + 1);
@@ -83,6 +84,11 @@ std::string LeafSequencer::stuck_reason() const {
 void LeafSequencer::report(StatSet& st) const {
   report_activity(st, "leaf_sequencer", act_, leaves_, "leaves walked");
   st.add("units.leaf_sequencer.triangles", tris_, "triangles", "triangles sent to the triangle fetch stage");
+}
+
+uint64_t LeafSequencer::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -14,21 +14,25 @@ class LeafSequencer final : public ILeafSequencer {
   const char* name() const override { return "leaf_sequencer"; }
   void operate(uint64_t cycle) override;
   uint64_t next_event_cycle() const override;
+  /// operate(cycle), then next_event_cycle(): one direct call for the clock
+  /// loop, with both inlined.
+  uint64_t step(uint64_t cycle);
   std::string stuck_reason() const override;
   void finish(uint64_t end) override { act_.finish(end); }
   void report(StatSet& stats) const override;
   Queue<SlotId>& input() override { return in_; }
 
  private:
+  /// The unit's state in cycle t after it acted (t = the cycle operated, or
+  /// the next one, as it stands): for the interval accounting.
+  bool occupied(uint64_t t) const;
+  Stall stall(uint64_t t) const;
   UnitContext& ctx_;
   Queue<SlotId> in_;
   Queue<TriOp>* tri_;
   Queue<SlotId>* ret_;
   int cur_ = -1;  ///< slot whose leaf is being walked
   uint64_t now_ = 0;
-  /// It moved work in its last cycle, so its state (busy, stalled) may be
-  /// different from the next cycle on: that cycle is an event for it.
-  bool acted_ = false;
   Activity act_;
   uint64_t leaves_ = 0, tris_ = 0;
 };

@@ -2,7 +2,8 @@
 // A set-associative cache's tag array with LRU replacement. Each line also
 // remembers the cycle its data arrives, so a line allocated by a miss that is
 // still in flight serves later accesses at that cycle (an MSHR merge) without
-// a separate miss table.
+// a separate miss table. Tags are kept apart from the rest (one set's tags
+// are one or two host cache lines), an invalid line holding kInvalid.
 #include <cstdint>
 #include <vector>
 
@@ -10,11 +11,12 @@ namespace ts::rtl {
 
 class Cache {
  public:
-  struct Line {
-    uint64_t tag = 0;    ///< line address (byte address / line bytes)
+  static constexpr uint64_t kInvalid = ~0ull;
+  static constexpr uint32_t kMiss = 0xffffffffu;
+
+  struct Meta {
     uint64_t ready = 0;  ///< cycle the line's data is there
     uint64_t lru = 0;    ///< last use, larger is more recent
-    bool valid = false;
     bool dirty = false;
   };
 
@@ -26,34 +28,45 @@ class Cache {
     ways_ = ways;
     sets_ = size_bytes ? size_bytes / (uint64_t(ways) * line_bytes) : 0;
     pow2_ = sets_ && !(sets_ & (sets_ - 1));
-    lines_.assign(sets_ * ways_, Line{});
+    tags_.assign(sets_ * ways_, kInvalid);
+    meta_.assign(sets_ * ways_, Meta{});
   }
   bool enabled() const { return sets_ != 0; }
   uint32_t line_bytes() const { return line_bytes_; }
   uint64_t line_of(uint64_t addr) const { return addr >> shift_; }
 
-  /// The line holding `line`, or null; does not touch LRU.
-  Line* find(uint64_t line) {
-    Line* set = set_of(line);
+  /// The slot holding `line`, or kMiss; does not touch LRU.
+  uint32_t find(uint64_t line) const {
+    const uint64_t base = set_base(line);
+    const uint64_t* t = &tags_[base];
     for (uint32_t w = 0; w < ways_; ++w)
-      if (set[w].valid && set[w].tag == line) return &set[w];
-    return nullptr;
+      if (t[w] == line) return static_cast<uint32_t>(base + w);
+    return kMiss;
   }
-  void touch(Line* l) { l->lru = ++clock_; }
-  /// The line to replace in `line`'s set (an invalid one, else the least recently used).
-  Line* victim(uint64_t line) {
-    Line* set = set_of(line);
-    Line* v = &set[0];
+  /// The slot to replace in `line`'s set (an invalid one, else the least recently used).
+  uint32_t victim(uint64_t line) const {
+    const uint64_t base = set_base(line);
+    uint64_t v = base;
     for (uint32_t w = 0; w < ways_; ++w) {
-      if (!set[w].valid) return &set[w];
-      if (set[w].lru < v->lru) v = &set[w];
+      if (tags_[base + w] == kInvalid) return static_cast<uint32_t>(base + w);
+      if (meta_[base + w].lru < meta_[v].lru) v = base + w;
     }
-    return v;
+    return static_cast<uint32_t>(v);
   }
+  uint64_t tag(uint32_t slot) const { return tags_[slot]; }
+  bool valid(uint32_t slot) const { return tags_[slot] != kInvalid; }
+  /// Puts `line` into `slot` (clean; the caller sets ready).
+  void install(uint32_t slot, uint64_t line) {
+    tags_[slot] = line;
+    meta_[slot].dirty = false;
+  }
+  Meta& meta(uint32_t slot) { return meta_[slot]; }
+  void touch(uint32_t slot) { meta_[slot].lru = ++clock_; }
 
  private:
-  Line* set_of(uint64_t line) { return &lines_[(pow2_ ? (line & (sets_ - 1)) : (line % sets_)) * ways_]; }
-  std::vector<Line> lines_;
+  uint64_t set_base(uint64_t line) const { return (pow2_ ? (line & (sets_ - 1)) : (line % sets_)) * ways_; }
+  std::vector<uint64_t> tags_;
+  std::vector<Meta> meta_;
   uint64_t sets_ = 0, clock_ = 0;
   uint32_t ways_ = 1, line_bytes_ = 64, shift_ = 6;
   bool pow2_ = true;

@@ -93,8 +93,35 @@ void MemorySystem::add_reply(uint64_t ready, const InFlight& what) {
   inflight_.push(Reply{ready, what});
 }
 
+namespace {
+// cache_of as a table, for the hot path.
+constexpr uint8_t kCacheOfTable[kTableCount] = {
+    uint8_t(CacheId::Nodes), uint8_t(CacheId::Nodes), uint8_t(CacheId::Nodes), uint8_t(CacheId::Triangles),
+    uint8_t(CacheId::Hash),  uint8_t(CacheId::Hash),  uint8_t(CacheId::Stack)};
+}  // namespace
+
+uint64_t MemorySystem::fill(Cache& c, uint32_t slot, uint64_t line, const MemRequest& r, uint64_t now,
+                            uint64_t hit_ready, TableStats& ts) {
+  ++ts.misses;
+  if (c.valid(slot) && c.meta(slot).dirty) {
+    transfer(now, c.line_bytes());
+    writeback_bytes_ += c.line_bytes();
+  }
+  c.install(slot, line);
+  if (r.write) {
+    c.meta(slot).ready = hit_ready;  // allocated without a fetch: the entry is written whole
+    return hit_ready;
+  }
+  const uint64_t line_ready = transfer(hit_ready + latency_, c.line_bytes());
+  c.meta(slot).ready = line_ready;
+  ts.memory_bytes += c.line_bytes();
+  add_reply(line_ready, InFlight{line * c.line_bytes(), r.table, r.slot});
+  cover(now, line_ready);
+  return line_ready;
+}
+
 MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
-  CacheState& cs = caches_[static_cast<int>(cache_of(r.table))];
+  CacheState& cs = caches_[kCacheOfTable[static_cast<int>(r.table)]];
   TableStats& ts = tables_[static_cast<int>(r.table)];
   MemReply rep;
   if (cs.port_cycle == now && cs.port_used >= cs.ports) {
@@ -123,56 +150,57 @@ MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
     }
   } else {
     const uint64_t first = c.line_of(r.addr), last = c.line_of(r.addr + r.bytes - 1);
-    // Look every line up once: a request touches one or two lines (a node of
-    // 64 bytes, a triangle of 48), rarely more (lines smaller than 32 bytes).
-    constexpr uint64_t kMaxLines = 8;
-    Cache::Line* found[kMaxLines];
-    const uint64_t n_lines = last - first + 1;
-    const bool cached = n_lines <= kMaxLines;
-    uint64_t need = 0;
-    for (uint64_t l = first; l <= last; ++l) {
-      Cache::Line* f = c.find(l);
-      if (cached) found[l - first] = f;
-      need += f ? 0 : 1;
-    }
-    if (!r.write && need && inflight_.size() + need > max_outstanding_) {
-      ++ts.refused_full;
-      rep.refused = MemRefusal::Full;
-      return rep;
-    }
     uint64_t ready = hit_ready;
-    for (uint64_t l = first; l <= last; ++l) {
-      Cache::Line* line = cached ? found[l - first] : c.find(l);
-      if (line && line->tag != l) line = c.find(l);  // evicted by an earlier line of this request
-      if (line) {
-        if (line->ready > hit_ready) {
+    if (first == last) {
+      // One line: the common case (a node, a leaf record, most triangles).
+      uint32_t slot = c.find(first);
+      if (slot == Cache::kMiss) {
+        if (!r.write && inflight_.size() >= max_outstanding_) {
+          ++ts.refused_full;
+          rep.refused = MemRefusal::Full;
+          return rep;
+        }
+        slot = c.victim(first);
+        ready = fill(c, slot, first, r, now, hit_ready, ts);
+      } else if (c.meta(slot).ready > hit_ready) {
+        ++ts.pending_hits;
+        ready = c.meta(slot).ready;
+      } else {
+        ++ts.hits;
+      }
+      if (r.write) c.meta(slot).dirty = true;
+      c.touch(slot);
+    } else {
+      // Look every line up once (a request rarely touches more than two).
+      constexpr uint64_t kMaxLines = 8;
+      uint32_t found[kMaxLines];
+      const bool cached = last - first + 1 <= kMaxLines;
+      uint64_t need = 0;
+      for (uint64_t l = first; l <= last; ++l) {
+        const uint32_t f = c.find(l);
+        if (cached) found[l - first] = f;
+        need += f == Cache::kMiss ? 1 : 0;
+      }
+      if (!r.write && need && inflight_.size() + need > max_outstanding_) {
+        ++ts.refused_full;
+        rep.refused = MemRefusal::Full;
+        return rep;
+      }
+      for (uint64_t l = first; l <= last; ++l) {
+        uint32_t slot = cached ? found[l - first] : c.find(l);
+        if (slot != Cache::kMiss && c.tag(slot) != l) slot = c.find(l);  // evicted by an earlier line of this request
+        if (slot == Cache::kMiss) {
+          slot = c.victim(l);
+          ready = std::max(ready, fill(c, slot, l, r, now, hit_ready, ts));
+        } else if (c.meta(slot).ready > hit_ready) {
           ++ts.pending_hits;
-          ready = std::max(ready, line->ready);
+          ready = std::max(ready, c.meta(slot).ready);
         } else {
           ++ts.hits;
         }
-      } else {
-        ++ts.misses;
-        line = c.victim(l);
-        if (line->valid && line->dirty) {
-          transfer(now, c.line_bytes());
-          writeback_bytes_ += c.line_bytes();
-        }
-        line->valid = true;
-        line->tag = l;
-        line->dirty = false;
-        if (r.write) {
-          line->ready = hit_ready;  // allocated without a fetch: the entry is written whole
-        } else {
-          line->ready = transfer(hit_ready + latency_, c.line_bytes());
-          ts.memory_bytes += c.line_bytes();
-          add_reply(line->ready, InFlight{l * c.line_bytes(), r.table, r.slot});
-          cover(now, line->ready);
-          ready = std::max(ready, line->ready);
-        }
+        if (r.write) c.meta(slot).dirty = true;
+        c.touch(slot);
       }
-      if (r.write) line->dirty = true;
-      c.touch(line);
     }
     rep.ready = r.write ? hit_ready : ready;
   }
@@ -246,6 +274,11 @@ void MemorySystem::report(StatSet& st) const {
   }
   st.add("memory.total.bytes", total_bytes, "bytes", "bytes all units asked for");
   st.add("memory.total.memory_bytes", total_mem + writeback_bytes_, "bytes", "bytes moved on the memory channel");
+}
+
+uint64_t MemorySystem::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -30,6 +30,9 @@ class MemorySystem final : public IMemory {
   const char* name() const override { return "memory"; }
   void operate(uint64_t cycle) override;
   uint64_t next_event_cycle() const override;
+  /// operate(cycle), then next_event_cycle(): one direct call for the clock
+  /// loop, with both inlined.
+  uint64_t step(uint64_t cycle);
   std::string stuck_reason() const override;
   void finish(uint64_t end) override;
   void report(StatSet& stats) const override;
@@ -63,6 +66,9 @@ class MemorySystem final : public IMemory {
     uint16_t slot;
   };
   uint64_t transfer(uint64_t earliest, uint32_t bytes);  // channel: returns the cycle the transfer ends
+  // A miss of `line` into `slot` (write: allocated without a fetch): the cycle its data is there.
+  uint64_t fill(Cache& c, uint32_t slot, uint64_t line, const MemRequest& r, uint64_t now, uint64_t hit_ready,
+                TableStats& ts);
   void retire(uint64_t now);
   void cover(uint64_t from, uint64_t to);
 

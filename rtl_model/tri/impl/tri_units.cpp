@@ -17,25 +17,15 @@ TriFetch::TriFetch(UnitContext& ctx, Queue<SlotId>* test_in) : ctx_(ctx), test_(
 
 void TriFetch::operate(uint64_t c) {
   now_ = c;
-  const uint64_t progress0 = ctx_.progress;
   while (flight_.top_ready() <= c) done_.push(flight_.pop());
-  Stall st = Stall::None;
-  if (!done_.empty()) {
-    if (test_->can_push(c)) {
-      const TriOp op = done_.pop();
-      test_->push(op.slot, c);
-      --outstanding_;
-      ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
-    }
+  if (!done_.empty() && test_->can_push(c)) {
+    const TriOp op = done_.pop();
+    test_->push(op.slot, c);
+    --outstanding_;
+    ++ctx_.progress;
   }
-  if (in_.can_pop(c)) {
-    if (outstanding_ >= max_outstanding_) {
-      st = Stall::OutstandingFull;
-    } else if (c < retry_at_) {
-      st = refused_;
-    } else {
+  if (in_.can_pop(c) && outstanding_ < max_outstanding_ && c >= retry_at_) {
+    {
       const TriOp op = in_.front();
       MemRequest r;
       r.addr = ctx_.amap->tri(op.tri);
@@ -45,26 +35,33 @@ void TriFetch::operate(uint64_t c) {
       const MemReply rep = ctx_.memory->access(r, c);
       if (rep.taken()) {
         in_.pop(c);
-        flight_.push(rep.ready, op);
+        flight_.push(rep.ready, op, c);
         ++outstanding_;
         ++reads_;
         ++ctx_.progress;
       } else {
         refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
         retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
-        st = refused_;
       }
     }
   }
-  acted_ = ctx_.progress != progress0;
-  act_.set(c, outstanding_ > 0 || in_.can_pop(c), st);
+  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
+}
+
+bool TriFetch::occupied(uint64_t t) const { return outstanding_ > 0 || in_.can_pop(t); }
+
+Stall TriFetch::stall(uint64_t t) const {
+  if (in_.can_pop(t)) {
+    if (outstanding_ >= max_outstanding_) return Stall::OutstandingFull;
+    if (t < retry_at_) return refused_;
+  }
+  if (!done_.empty() && !test_->can_push(t)) return Stall::OutputFull;
+  return Stall::None;
 }
 
 uint64_t TriFetch::next_event_cycle() const {
   uint64_t n = flight_.top_ready();
-  if (acted_) n = std::min(n, now_ + 1);
   if (!done_.empty() && test_->can_push(now_ + 1)) n = now_ + 1;
-  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());  // stall state changes
   if (!in_.empty() && outstanding_ < max_outstanding_)
     n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
   return n;
@@ -75,7 +72,7 @@ std::string TriFetch::stuck_reason() const {
   auto add = [&r](const std::string& s) { r += (r.empty() ? "" : "; ") + s; };
   if (!flight_.empty()) {
     uint64_t ready;
-    const TriOp& op = flight_.at(0, &ready);
+    const TriOp& op = flight_.top(&ready);
     add(fmt::format("{} triangle read(s) in flight; the first back is triangle {} for {}, due at cycle {}",
                     flight_.size(), op.tri, ctx_.who(op.slot), ready));
   }
@@ -100,8 +97,6 @@ TriTest::TriTest(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), out_(ret
 
 void TriTest::operate(uint64_t c) {
   now_ = c;
-  const uint64_t progress0 = ctx_.progress;
-  Stall st = Stall::None;
   if (pipe_.head_done(c)) {
     const SlotId id = pipe_.head();
     Slot& s = ctx_.slots[id];
@@ -116,8 +111,6 @@ void TriTest::operate(uint64_t c) {
       out_->push(id, c);
       ctx_.enter(id, Where::Dispatcher, c);
       ++ctx_.progress;
-    } else {
-      st = Stall::OutputFull;
     }
   }
   if (in_.can_pop(c) && pipe_.can_issue(c)) {
@@ -126,12 +119,19 @@ void TriTest::operate(uint64_t c) {
     pipe_.issue(id, c);
     ++ctx_.progress;
   }
-  acted_ = ctx_.progress != progress0;
-  act_.set(c, !pipe_.empty() || in_.can_pop(c), st);
+  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
+}
+
+bool TriTest::occupied(uint64_t t) const { return !pipe_.empty() || in_.can_pop(t); }
+
+Stall TriTest::stall(uint64_t t) const {
+  if (!pipe_.head_done(t)) return Stall::None;
+  const Slot& s = ctx_.slots[pipe_.head()];
+  return s.done + 1 >= s.op_n && !out_->can_push(t) ? Stall::OutputFull : Stall::None;
 }
 
 uint64_t TriTest::next_event_cycle() const {
-  uint64_t n = acted_ ? now_ + 1 : kNever;
+  uint64_t n = kNever;
   if (!pipe_.empty()) {
     const uint64_t d = pipe_.head_done_cycle();
     if (d > now_) {
@@ -141,7 +141,6 @@ uint64_t TriTest::next_event_cycle() const {
       if (s.done + 1 < s.op_n || out_->can_push(now_ + 1)) n = now_ + 1;
     }
   }
-  if (!in_.empty() && in_.head_visible() > now_) n = std::min(n, in_.head_visible());
   if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
   return n;
 }
@@ -157,6 +156,16 @@ std::string TriTest::stuck_reason() const {
 
 void TriTest::report(StatSet& st) const {
   report_activity(st, "tri_test", act_, pipe_.issued(), "triangles tested");
+}
+
+uint64_t TriFetch::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
+}
+
+uint64_t TriTest::step(uint64_t cycle) {
+  operate(cycle);
+  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

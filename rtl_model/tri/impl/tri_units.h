@@ -15,22 +15,26 @@ class TriFetch final : public ITriFetch {
   const char* name() const override { return "tri_fetch"; }
   void operate(uint64_t cycle) override;
   uint64_t next_event_cycle() const override;
+  /// operate(cycle), then next_event_cycle(): one direct call for the clock
+  /// loop, with both inlined.
+  uint64_t step(uint64_t cycle);
   std::string stuck_reason() const override;
   void finish(uint64_t end) override { act_.finish(end); }
   void report(StatSet& stats) const override;
   Queue<TriOp>& input() override { return in_; }
 
  private:
+  /// The unit's state in cycle t after it acted (t = the cycle operated, or
+  /// the next one, as it stands): for the interval accounting.
+  bool occupied(uint64_t t) const;
+  Stall stall(uint64_t t) const;
   UnitContext& ctx_;
   Queue<TriOp> in_;
   Queue<SlotId>* test_;
-  TimedHeap<TriOp> flight_;
+  TimingWheel<TriOp> flight_;
   Fifo<TriOp> done_;
   uint32_t outstanding_ = 0, max_outstanding_;
   uint64_t now_ = 0, retry_at_ = 0, reads_ = 0;
-  /// It moved work in its last cycle, so its state (busy, stalled) may be
-  /// different from the next cycle on: that cycle is an event for it.
-  bool acted_ = false;
   Stall refused_ = Stall::None;
   Activity act_;
 };
@@ -41,20 +45,24 @@ class TriTest final : public ITriTest {
   const char* name() const override { return "tri_test"; }
   void operate(uint64_t cycle) override;
   uint64_t next_event_cycle() const override;
+  /// operate(cycle), then next_event_cycle(): one direct call for the clock
+  /// loop, with both inlined.
+  uint64_t step(uint64_t cycle);
   std::string stuck_reason() const override;
   void finish(uint64_t end) override { act_.finish(end); }
   void report(StatSet& stats) const override;
   Queue<SlotId>& input() override { return in_; }
 
  private:
+  /// The unit's state in cycle t after it acted (t = the cycle operated, or
+  /// the next one, as it stands): for the interval accounting.
+  bool occupied(uint64_t t) const;
+  Stall stall(uint64_t t) const;
   UnitContext& ctx_;
   Queue<SlotId> in_;
   Queue<SlotId>* out_;
   Pipeline<SlotId> pipe_;
   uint64_t now_ = 0;
-  /// It moved work in its last cycle, so its state (busy, stalled) may be
-  /// different from the next cycle on: that cycle is an event for it.
-  bool acted_ = false;
   Activity act_;
 };
 
