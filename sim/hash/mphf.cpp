@@ -85,6 +85,9 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
   const uint32_t d0_limit =
       h.scheme == HashScheme::Plain ? 0 : std::min<uint32_t>(255, h.d1_bits >= 32 ? 0 : (1u << (32 - h.d1_bits)) - 1);
   uint32_t free_cursor = 0;
+  // Slots are noted in bucket order and T is filled in one pass at the end:
+  // writing T (random) inside the search stalled it on a miss per key.
+  std::vector<uint32_t> slot_sorted(n);
   std::vector<uint32_t> base(max_size);
   uint32_t max_d0 = 0;
   uint64_t max_entry = 0;
@@ -93,7 +96,6 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
     const uint32_t b = order[oi];
     const uint32_t s = start[b + 1] - start[b];
     if (s == 0) break;
-    const uint32_t* mem = &members[start[b]];
     const HashProbe* bp = &sorted[start[b]];
     if (s == 1) {
       // A single key goes to the next free slot: no search needed.
@@ -103,7 +105,7 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
       h.d[b] = d1;  // d0 = 0 in both schemes
       max_entry = std::max<uint64_t>(max_entry, d1);
       mark(free_cursor);
-      h.t[free_cursor] = values[mem[0]];
+      slot_sorted[start[b]] = free_cursor;
       continue;
     }
     bool placed = false;
@@ -153,7 +155,7 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
           uint32_t slot = base[i] + d1;
           if (slot >= t_size) slot -= t_size;
           mark(slot);
-          h.t[slot] = values[mem[i]];
+          slot_sorted[start[b] + i] = slot;
         }
         const uint32_t entry = h.scheme == HashScheme::Plain ? d1 : ((d0 << h.d1_bits) | d1);
         h.d[b] = entry;
@@ -167,6 +169,7 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
       return {false, fmt::format("|D|={}: bucket {} of {} keys found no free slots (placed {} of {} buckets)", d_size, b,
                                  s, oi, d_size)};
   }
+  for (std::size_t j = 0; j < n; ++j) h.t[slot_sorted[j]] = values[members[j]];
   if (h.scheme == HashScheme::Plain) {
     h.d_entry_bits = std::max<uint32_t>(1, std::bit_width(max_entry));
   } else {
