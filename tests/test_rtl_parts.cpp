@@ -9,6 +9,7 @@
 #include "rtl_model/config/config.h"
 #include "rtl_model/memory/impl/cache.h"
 #include "rtl_model/memory/impl/memory_system.h"
+#include "rtl_model/stats/stat_set.h"
 
 namespace ts::rtl::test {
 namespace {

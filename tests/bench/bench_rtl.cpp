@@ -6,7 +6,7 @@
 // the cycle model with the default configuration. Not a test: it prints a
 // table, and one JSON object with --json.
 //
-//   bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--json]
+//   bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--only METHOD] [--json]
 //
 // Each method's rays are replayed R times (default 3); the fastest run counts,
 // so the number is the model's speed, not the machine's noise.
@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   uint32_t width = 256, height = 192;
   bool json = false;
   int repeat = 3;
+  std::string only;  // stack, restart, parent, hash (default blocks) or hash-none; empty: all
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json") {
@@ -43,10 +44,13 @@ int main(int argc, char** argv) {
       width = static_cast<uint32_t>(std::stoul(argv[++i]));
     } else if (a == "--rays-height" && i + 1 < argc) {
       height = static_cast<uint32_t>(std::stoul(argv[++i]));
+    } else if (a == "--only" && i + 1 < argc) {
+      only = argv[++i];
     } else if (a == "--repeat" && i + 1 < argc) {
       repeat = std::max(1, std::stoi(argv[++i]));
     } else if (a == "-h" || a == "--help") {
-      std::printf("usage: bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--json]\n");
+      std::printf("usage: bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--only METHOD] [--json]\n"
+                  "  METHOD: stack, restart, parent, hash (uncle, grand_uncle, postponed) or hash-none\n");
       return 0;
     } else {
       scene_spec = a;
@@ -91,6 +95,8 @@ int main(int argc, char** argv) {
     if (!json)
       std::printf("%-36s %10s %12s %10s %8s %14s\n", "method", "visits", "cycles", "cyc/ray", "cpu s", "visits/s");
     for (const Case& c : cases) {
+      const std::string key = c.m == Method::Hash ? (c.blocks ? "hash" : "hash-none") : method_name(c.m);
+      if (!only.empty() && only != key) continue;
       TraversalParams prm;
       prm.method = c.m;
       prm.blocks = c.blocks;
