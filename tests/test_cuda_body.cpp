@@ -450,10 +450,13 @@ TEST(CudaRegs, ReportListsEveryKernelWithARegisterCount) {
       EXPECT_EQ(e.at("kind"), k.kind) << k.symbol;
       EXPECT_GE(e.at("spill_store_bytes").get<int>(), 0);
       EXPECT_GE(e.at("spill_load_bytes").get<int>(), 0);
-      // The stack method keeps a 64-entry node stack and its keys per thread.
+      // The stack method keeps a 64-entry node stack per thread; the recording
+      // kernel also keeps each entry's key and level (for the trace), the
+      // timing kernel (NullHooks, no keys tracked) only the references.
       if (std::string(k.method) == "stack") {
-        EXPECT_GE(e.at("stack_frame_bytes").get<int>(), int(kStackEntries * (sizeof(NodeRef) + sizeof(uint64_t))))
-            << k.symbol;
+        const bool recording = std::string(k.kind) == "recording";
+        const int want = int(kStackEntries * (sizeof(NodeRef) + (recording ? sizeof(uint64_t) + sizeof(uint16_t) : 0)));
+        EXPECT_GE(e.at("stack_frame_bytes").get<int>(), want) << k.symbol;
       }
     }
   }

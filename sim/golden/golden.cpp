@@ -140,6 +140,8 @@ nlohmann::json CheckResult::to_json() const {
   j["rays"] = rays;
   j["mismatches"] = mismatches;
   j["mismatch_examples"] = examples;
+  j["embree_missed_confirmed_hits"] = reference_misses;
+  j["embree_missed_examples"] = reference_examples;
   j["stats"] = counts.to_json();
   j["stats"]["state_bits_per_ray"] = bits.to_json();
   j["seconds"] = seconds;
@@ -155,7 +157,7 @@ bool t_close(float a, float b) { return std::fabs(a - b) <= kCheckTolerance * st
 // a shared edge or vertex, which either side may claim). Accepted when our hit
 // point lies on Embree's triangle, within 1e-4 of that triangle's longest
 // edge (distance computed in double).
-bool on_triangle(const Scene& scene, uint32_t prim, const Ray& r, float t) {
+bool on_triangle(const Scene& scene, uint32_t prim, const Ray& r, float t, double rel = 1e-4) {
   auto d3 = [](Vec3 v) { return std::array<double, 3>{v.x, v.y, v.z}; };
   const auto a = d3(scene.vertex(prim, 0)), b = d3(scene.vertex(prim, 1)), c = d3(scene.vertex(prim, 2));
   std::array<double, 3> p;
@@ -189,7 +191,7 @@ bool on_triangle(const Scene& scene, uint32_t prim, const Ray& r, float t) {
   const auto dq = sub(p, q);
   const double dist = std::sqrt(dotd(dq, dq));
   const double edge = std::sqrt(std::max({dotd(ab, ab), dotd(ac, ac), dotd(sub(c, b), sub(c, b))}));
-  return dist <= 1e-4 * edge;
+  return dist <= rel * edge;
 }
 
 }  // namespace
@@ -203,8 +205,8 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   struct Part {
     CountingHooks hooks;
-    uint64_t mismatches = 0;
-    std::vector<std::string> examples;
+    uint64_t mismatches = 0, reference_misses = 0;
+    std::vector<std::string> examples, reference_examples;
   };
   std::vector<Part> parts(threads);
   const auto t0 = std::chrono::steady_clock::now();
@@ -230,6 +232,17 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
         else if (h.prim != rf.prim && !on_triangle(scene, rf.prim, batch.rays[i], h.t))
           why = fmt::format("prim {} but Embree prim {} (t {})", h.prim, rf.prim, rf.t);
       }
+      // A closer hit than Embree's (or one where Embree has none) that exact
+      // arithmetic confirms: the hit point lies on our triangle, in double,
+      // within 1e-6 of its longest edge. Embree let the ray through at an
+      // edge; counted apart, with the ray, never silently.
+      if (!why.empty() && !shadow && h.hit() && (rf.prim == kNoHit || h.t < rf.t) &&
+          on_triangle(scene, h.prim, batch.rays[i], h.t, 1e-6)) {
+        ++part.reference_misses;
+        if (part.reference_examples.size() < 5)
+          part.reference_examples.push_back(fmt::format("ray {}: {} (exact arithmetic confirms ours)", i, why));
+        why.clear();
+      }
       if (!why.empty()) {
         ++part.mismatches;
         if (part.examples.size() < 5) part.examples.push_back(fmt::format("ray {}: {}", i, why));
@@ -240,6 +253,9 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
   for (Part& part : parts) {
     res.counts.add(part.hooks.c);
     res.mismatches += part.mismatches;
+    res.reference_misses += part.reference_misses;
+    for (auto& e : part.reference_examples)
+      if (res.reference_examples.size() < 5) res.reference_examples.push_back(e);
     for (auto& e : part.examples)
       if (res.examples.size() < 5) res.examples.push_back(e);
   }

@@ -53,6 +53,10 @@ struct CheckResult {
   uint64_t rays = 0;
   uint64_t mismatches = 0;
   std::vector<std::string> examples;  ///< first few mismatches in words
+  /// Rays where we hit closer than Embree (or Embree missed) and exact
+  /// arithmetic confirms our hit: Embree's edge imprecision, not a mismatch.
+  uint64_t reference_misses = 0;
+  std::vector<std::string> reference_examples;
   TraversalCounts counts;
   StateBits bits;
   double seconds = 0;
