@@ -2,12 +2,11 @@
 # The default test suite:
 #  1. every ctest test of build/ not labelled "long" (C++ unit, integration,
 #     atlas), then the Python tests of analysis/;
-#  2. with TRAILSIM_SANITIZERS=1: the same C++ tests once more in build-asan/,
-#     built with clang under AddressSanitizer and UndefinedBehaviorSanitizer,
-#     which also builds the libFuzzer targets and runs each for a bounded
-#     time (label "fuzz"). Not yet on by default: the whole sanitizer run has
-#     not been verified end to end on a clean machine (see README).
-# Options: --long runs only the long stress tests (label "long").
+#  2. the same C++ tests once more in build-asan/, built with clang under
+#     AddressSanitizer and UndefinedBehaviorSanitizer, which also builds the
+#     libFuzzer targets and runs each for a bounded time (label "fuzz").
+# Options: --long runs only the long stress tests (label "long");
+#          TRAILSIM_SKIP_SANITIZERS=1 skips step 2 (quick local runs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR=${TRAILSIM_BUILD_DIR:-build}
@@ -19,8 +18,8 @@ echo "== C++ tests ($BUILD_DIR)"
 ctest --test-dir "$BUILD_DIR" -LE 'long|fuzz' --output-on-failure -j "$JOBS"
 echo "== Python tests (analysis/)"
 ./scripts/test_python.sh
-if [ "${TRAILSIM_SANITIZERS:-0}" != 1 ]; then
-  echo "== sanitizer and fuzz run skipped: set TRAILSIM_SANITIZERS=1 to run it"
+if [ "${TRAILSIM_SKIP_SANITIZERS:-0}" = 1 ]; then
+  echo "== sanitizer and fuzz run skipped (TRAILSIM_SKIP_SANITIZERS=1)"
   exit 0
 fi
 echo "== C++ tests under ASan+UBSan, and fuzzing (build-asan)"
