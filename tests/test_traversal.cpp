@@ -60,19 +60,8 @@ Bvh line_tree(int levels) {
 }
 
 SceneView view_of(const Bvh& b, const PerfectHash& h) {
-  SceneView v;
-  v.nodes = b.nodes.data();
-  v.leaves = b.leaves.data();
-  v.tris = b.tris.data();
-  v.node_parent = b.node_parent.data();
-  v.leaf_parent = b.leaf_parent.data();
-  v.node_count = static_cast<uint32_t>(b.nodes.size());
-  v.leaf_count = static_cast<uint32_t>(b.leaves.size());
-  v.tri_count = static_cast<uint32_t>(b.tris.size());
-  v.root = b.root;
-  v.depth = b.depth;
-  v.hash = h.view();
-  return v;
+  const HashView hv = h.view();
+  return scene_view(b, &hv);
 }
 
 TraversalCounts run_one(const SceneView& v, Method m, uint32_t blocks, const Ray& r) {

@@ -37,19 +37,8 @@ struct Built {
   Bvh bvh;
   PerfectHash hash;
   SceneView view() const {
-    SceneView v;
-    v.nodes = bvh.nodes.data();
-    v.leaves = bvh.leaves.data();
-    v.tris = bvh.tris.data();
-    v.node_parent = bvh.node_parent.data();
-    v.leaf_parent = bvh.leaf_parent.data();
-    v.node_count = static_cast<uint32_t>(bvh.nodes.size());
-    v.leaf_count = static_cast<uint32_t>(bvh.leaves.size());
-    v.tri_count = static_cast<uint32_t>(bvh.tris.size());
-    v.root = bvh.root;
-    v.depth = bvh.depth;
-    if (!hash.t.empty()) v.hash = hash.view();
-    return v;
+    const HashView h = hash.view();
+    return scene_view(bvh, hash.t.empty() ? nullptr : &h);
   }
 };
 

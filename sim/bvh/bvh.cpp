@@ -405,6 +405,22 @@ std::string validate_bvh(const Bvh& bvh) {
   return {};
 }
 
+SceneView scene_view(const Bvh& bvh, const HashView* hash) {
+  SceneView v;
+  v.nodes = bvh.nodes.data();
+  v.leaves = bvh.leaves.data();
+  v.tris = bvh.tris.data();
+  v.node_parent = bvh.node_parent.data();
+  v.leaf_parent = bvh.leaf_parent.data();
+  v.node_count = static_cast<uint32_t>(bvh.nodes.size());
+  v.leaf_count = static_cast<uint32_t>(bvh.leaves.size());
+  v.tri_count = static_cast<uint32_t>(bvh.tris.size());
+  v.root = bvh.root;
+  v.depth = bvh.depth;
+  if (hash) v.hash = *hash;
+  return v;
+}
+
 uint64_t fnv1a(const void* data, std::size_t bytes, uint64_t h) {
   const auto* p = static_cast<const unsigned char*>(data);
   for (std::size_t i = 0; i < bytes; ++i) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/layout.h"
+#include "core/traverse.h"
 #include "scene/scene.h"
 
 namespace ts {
@@ -63,6 +64,10 @@ void finish_layout(Bvh& bvh);
 /// depth is right, parent, uncle and grand-uncle references point at the
 /// right nodes.
 std::string validate_bvh(const Bvh& bvh);
+
+/// The raw view the traversal core reads, over `bvh`'s arrays and, when
+/// given, a hash map's tables (empty hash fields otherwise).
+SceneView scene_view(const Bvh& bvh, const HashView* hash);
 
 /// 64-bit FNV-1a over the node, leaf and triangle arrays: the BVH part of a
 /// trace fingerprint.

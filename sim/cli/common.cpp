@@ -65,19 +65,8 @@ void finish_ray_options(RayArgs& a) {
 }
 
 SceneView Prepared::view() const {
-  SceneView v;
-  v.nodes = bvh.nodes.data();
-  v.leaves = bvh.leaves.data();
-  v.tris = bvh.tris.data();
-  v.node_parent = bvh.node_parent.data();
-  v.leaf_parent = bvh.leaf_parent.data();
-  v.node_count = static_cast<uint32_t>(bvh.nodes.size());
-  v.leaf_count = static_cast<uint32_t>(bvh.leaves.size());
-  v.tri_count = static_cast<uint32_t>(bvh.tris.size());
-  v.root = bvh.root;
-  v.depth = bvh.depth;
-  if (hash) v.hash = hash->view();
-  return v;
+  const HashView h = hash ? hash->view() : HashView{};
+  return scene_view(bvh, hash ? &h : nullptr);
 }
 
 void progress_line(const std::string& s) { std::fprintf(stderr, "trailsim: %s\n", s.c_str()); }
