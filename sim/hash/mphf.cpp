@@ -27,33 +27,53 @@ struct Attempt {
   std::string why;
 };
 
+// A key as placement reads it: its probe, its value, and (once placed) its slot.
+struct KeyRec {
+  uint32_t f;
+  uint32_t g;
+  NodeRef value;
+  uint32_t bucket;  // then the slot, once placed
+};
+
 // One attempt at |D| = d_size. On success fills h.d and h.t.
+//
+// Cost per key is memory traffic, so every pass but the last walks memory in
+// order: keys are grouped by bucket in two stable counting-sort passes (first
+// into 256 partitions whose write fronts stay in cache, then by bucket inside
+// each partition), placement reads buckets of one size in index order, and T
+// is written once at the end.
 Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<const NodeRef> values, uint32_t d_size) {
   const uint32_t t_size = static_cast<uint32_t>(keys.size());
   const std::size_t n = keys.size();
-  std::vector<HashProbe> probe(n);
-  for (std::size_t i = 0; i < n; ++i) probe[i] = hash_probe(h.scheme, h.seed, d_size, t_size, keys[i]);
-
-  // Keys grouped by bucket (counting sort, stable: deterministic).
+  // Count keys per bucket; the probes are recomputed below rather than
+  // stored, which costs less than writing and reading them back.
   std::vector<uint32_t> start(d_size + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++start[probe[i].bucket + 1];
+  for (std::size_t i = 0; i < n; ++i) ++start[hash_probe(h.scheme, h.seed, d_size, t_size, keys[i]).bucket + 1];
   uint32_t max_size = 0;
   for (uint32_t b = 0; b < d_size; ++b) max_size = std::max(max_size, start[b + 1]);
   std::inclusive_scan(start.begin(), start.end(), start.begin());
-  // Probes copied into bucket order, so a bucket's keys are contiguous and
-  // placement walks memory in order.
-  std::vector<uint32_t> members(n);
-  std::vector<HashProbe> sorted(n);
+
+  // Pass 1: stable partition by bucket range. Partition q holds buckets
+  // [q * per, (q + 1) * per), so its keys end up contiguous at start[q * per];
+  // 256 write fronts stay in L1.
+  const uint32_t per = std::max<uint32_t>(1, (d_size + 255) / 256);
+  const uint32_t parts = (d_size + per - 1) / per;
+  std::vector<KeyRec> sorted(n);
   {
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    std::vector<KeyRec> part(n);
+    std::vector<uint32_t> front(parts);
+    for (uint32_t q = 0; q < parts; ++q) front[q] = start[q * per];
     for (std::size_t i = 0; i < n; ++i) {
-      const uint32_t at = fill[probe[i].bucket]++;
-      members[at] = static_cast<uint32_t>(i);
-      sorted[at] = probe[i];
+      const HashProbe p = hash_probe(h.scheme, h.seed, d_size, t_size, keys[i]);
+      part[front[p.bucket / per]++] = {p.f, p.g, values[i], p.bucket};
+    }
+    // Pass 2: stable by bucket inside each partition (a cache-sized range).
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (uint32_t q = 0; q < parts; ++q) {
+      const uint32_t lo = start[q * per], hi = start[std::min(d_size, (q + 1) * per)];
+      for (uint32_t i = lo; i < hi; ++i) sorted[fill[part[i].bucket]++] = part[i];
     }
   }
-  probe.clear();
-  probe.shrink_to_fit();
   // Buckets by decreasing size, ties by index (counting sort on size).
   std::vector<uint32_t> by_size_start(max_size + 2, 0);
   for (uint32_t b = 0; b < d_size; ++b) ++by_size_start[max_size - (start[b + 1] - start[b]) + 1];
@@ -61,33 +81,27 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
   std::vector<uint32_t> order(d_size);
   for (uint32_t b = 0; b < d_size; ++b) order[by_size_start[max_size - (start[b + 1] - start[b])]++] = b;
 
-  std::vector<uint64_t> used((t_size + 63) / 64, 0);
+  // Used slots, with bits [|T|, |T| + 128) mirroring slot (q mod |T|), so that
+  // 64 slots from any start below |T| read as one word with the wrap-around.
+  std::vector<uint64_t> used((t_size + 128 + 63) / 64 + 1, 0);
   auto is_used = [&](uint32_t s) { return (used[s >> 6] >> (s & 63)) & 1; };
-  auto mark = [&](uint32_t s) { used[s >> 6] |= 1ull << (s & 63); };
-  // Next free slot at or after s, wrapping around; UINT32_MAX when full.
-  const std::size_t words = used.size();
-  auto next_free = [&](uint32_t s) -> uint32_t {
-    std::size_t w = s >> 6;
-    uint64_t free_bits = ~used[w] & (~0ull << (s & 63));
-    for (std::size_t k = 0; k <= words; ++k) {
-      if (free_bits) {
-        const uint64_t slot = (uint64_t(w) << 6) + static_cast<uint64_t>(__builtin_ctzll(free_bits));
-        if (slot < t_size) return static_cast<uint32_t>(slot);
-        free_bits = 0;  // past the end in the last word: wrap
-      }
-      w = (w + 1) % words;
-      free_bits = ~used[w];
-    }
-    return UINT32_MAX;
+  auto mark = [&](uint32_t s) {
+    used[s >> 6] |= 1ull << (s & 63);
+    for (uint64_t q = uint64_t(s) + t_size; q < uint64_t(t_size) + 128; q += t_size) used[q >> 6] |= 1ull << (q & 63);
+  };
+  // Free flags of slots p .. p+63 (mod |T|), p < |T|: bit j is slot p + j.
+  auto free64 = [&](uint32_t p) -> uint64_t {
+    const uint32_t w = p >> 6, o = p & 63;
+    const uint64_t x = o ? (used[w] >> o) | (used[w + 1] << (64 - o)) : used[w];
+    return ~x;
   };
   h.d.assign(d_size, 0);
   h.t.assign(t_size, kNoRef);
   const uint32_t d0_limit =
       h.scheme == HashScheme::Plain ? 0 : std::min<uint32_t>(255, h.d1_bits >= 32 ? 0 : (1u << (32 - h.d1_bits)) - 1);
   uint32_t free_cursor = 0;
-  // Slots are noted in bucket order and T is filled in one pass at the end:
-  // writing T (random) inside the search stalled it on a miss per key.
-  std::vector<uint32_t> slot_sorted(n);
+  // Slots are noted in the key records and T is filled in one pass at the
+  // end: writing T (random) inside the search stalled it on a miss per key.
   std::vector<uint32_t> base(max_size);
   uint32_t max_d0 = 0;
   uint64_t max_entry = 0;
@@ -96,24 +110,34 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
     const uint32_t b = order[oi];
     const uint32_t s = start[b + 1] - start[b];
     if (s == 0) break;
-    const HashProbe* bp = &sorted[start[b]];
+    // Buckets of one size are read in index order, a stride the hardware
+    // prefetcher misses: fetch the records a few buckets ahead.
+    if (oi + 8 < d_size) {
+      const KeyRec* ahead = &sorted[start[order[oi + 8]]];
+      __builtin_prefetch(ahead);
+      __builtin_prefetch(ahead + 4);
+    }
+    KeyRec* bp = &sorted[start[b]];
     if (s == 1) {
       // A single key goes to the next free slot: no search needed.
       while (is_used(free_cursor)) ++free_cursor;
-      const HashProbe& p = bp[0];
-      const uint32_t d1 = (free_cursor + t_size - p.f) % t_size;
+      const uint32_t f = bp[0].f;
+      const uint32_t d1 = free_cursor >= f ? free_cursor - f : free_cursor + t_size - f;
       h.d[b] = d1;  // d0 = 0 in both schemes
       max_entry = std::max<uint64_t>(max_entry, d1);
       mark(free_cursor);
-      slot_sorted[start[b]] = free_cursor;
+      bp[0].bucket = free_cursor;
       continue;
     }
     bool placed = false;
+    // base[i] = (f + d0 * g) mod |T|, stepped by g (< |T|) without a division.
+    for (uint32_t i = 0; i < s; ++i) base[i] = bp[i].f;
     for (uint32_t d0 = 0; d0 <= d0_limit && !placed; ++d0) {
-      for (uint32_t i = 0; i < s; ++i) {
-        const HashProbe& p = bp[i];
-        base[i] = static_cast<uint32_t>((p.f + uint64_t(d0) * p.g) % t_size);
-      }
+      if (d0 > 0)
+        for (uint32_t i = 0; i < s; ++i) {
+          const uint32_t x = base[i] + bp[i].g;  // both < |T| < 2^31: no overflow
+          base[i] = x >= t_size ? x - t_size : x;
+        }
       bool distinct = true;
       for (uint32_t i = 0; i < s && distinct; ++i)
         for (uint32_t j = i + 1; j < s; ++j)
@@ -127,49 +151,35 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
                                      d_size, b)};
         continue;
       }
-      // Search d1 over the free slots of the first key only: the bitmap gives
-      // the next free slot 64 at a time, so a nearly full table is skipped fast.
-      uint32_t d1 = 0;
-      while (d1 < t_size) {
-        uint32_t s0 = base[0] + d1;
-        if (s0 >= t_size) s0 -= t_size;
-        const uint32_t f0 = next_free(s0);
-        if (f0 == UINT32_MAX) break;
-        const uint32_t skip = f0 >= s0 ? f0 - s0 : f0 + t_size - s0;
-        d1 += skip;
-        if (d1 >= t_size) break;
-        bool fits = true;
-        for (uint32_t i = 1; i < s; ++i) {
-          uint32_t slot = base[i] + d1;
-          if (slot >= t_size) slot -= t_size;
-          if (is_used(slot)) {
-            fits = false;
-            break;
-          }
+      // The smallest d1 with every key's slot free, 64 candidates at a time:
+      // bit j of the AND of the keys' free words says d1 = w + j fits.
+      for (uint32_t w = 0; w < t_size && !placed; w += 64) {
+        uint64_t fit = w + 64 <= t_size ? ~0ull : (1ull << (t_size - w)) - 1;
+        for (uint32_t i = 0; i < s && fit; ++i) {
+          uint32_t p = base[i] + w;
+          if (p >= t_size) p -= t_size;
+          fit &= free64(p);
         }
-        if (!fits) {
-          ++d1;
-          continue;
-        }
+        if (!fit) continue;
+        const uint32_t d1 = w + static_cast<uint32_t>(std::countr_zero(fit));
         for (uint32_t i = 0; i < s; ++i) {
           uint32_t slot = base[i] + d1;
           if (slot >= t_size) slot -= t_size;
           mark(slot);
-          slot_sorted[start[b] + i] = slot;
+          bp[i].bucket = slot;
         }
         const uint32_t entry = h.scheme == HashScheme::Plain ? d1 : ((d0 << h.d1_bits) | d1);
         h.d[b] = entry;
         max_d0 = std::max(max_d0, d0);
         max_entry = std::max<uint64_t>(max_entry, entry);
         placed = true;
-        break;
       }
     }
     if (!placed)
       return {false, fmt::format("|D|={}: bucket {} of {} keys found no free slots (placed {} of {} buckets)", d_size, b,
                                  s, oi, d_size)};
   }
-  for (std::size_t j = 0; j < n; ++j) h.t[slot_sorted[j]] = values[members[j]];
+  for (const KeyRec& r : sorted) h.t[r.bucket] = r.value;
   if (h.scheme == HashScheme::Plain) {
     h.d_entry_bits = std::max<uint32_t>(1, std::bit_width(max_entry));
   } else {
