@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <future>
 #include <limits>
+#include <memory>
 
 #include "core/error.h"
 
@@ -439,9 +440,10 @@ struct TraceReader::Impl {
     throw UserError(fmt::format("{}: truncated at byte {} {}", path, size, what));
   }
 
-  std::vector<unsigned char> read_at(uint64_t at, uint64_t n) const {
+  /// read_at into a buffer the caller keeps (resized to n).
+  void read_into(uint64_t at, uint64_t n, std::vector<unsigned char>& buf) const {
     if (at > size || n > size - at) TS_PANIC("read_at past the end; sizes must be checked first");
-    std::vector<unsigned char> buf(n);
+    if (buf.size() < n) buf.resize(n);
     uint64_t done = 0;
     while (done < n) {
       const ssize_t r = ::pread(fd, buf.data() + done, n - done, static_cast<off_t>(at + done));
@@ -451,6 +453,11 @@ struct TraceReader::Impl {
                                     r < 0 ? std::strerror(errno) : "file shrank while being read"));
       done += static_cast<uint64_t>(r);
     }
+  }
+
+  std::vector<unsigned char> read_at(uint64_t at, uint64_t n) const {
+    std::vector<unsigned char> buf;
+    read_into(at, n, buf);
     return buf;
   }
 
@@ -647,7 +654,11 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
   const Impl& m = *impl_;
   const TraceChunkInfo& c = chunk_info(i);
   const std::string where = fmt::format("{}: chunk {} at byte {}", m.path, i, c.file_offset);
-  const auto buf = m.read_at(c.file_offset, kChunkHeaderBytes + c.compressed_bytes);
+  // The compressed bytes go to a buffer kept per thread, and the frame is
+  // decompressed straight into `out` (rays, then events): no scratch copy of
+  // the payload, and a reused `out` needs no new pages.
+  thread_local std::vector<unsigned char> buf;
+  m.read_into(c.file_offset, kChunkHeaderBytes + c.compressed_bytes, buf);
   if (std::memcmp(buf.data(), kChunkMagic, 4) != 0)
     throw UserError(fmt::format("{}: expected \"CHNK\", found \"{}\" (corrupt file)", where, printable(buf.data(), 4)));
   const uint64_t first = get<uint64_t>(buf.data() + 4);
@@ -668,17 +679,34 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
     throw UserError(fmt::format("{}: checksum mismatch (stored 0x{:08x}, computed 0x{:08x}): the file is corrupt", where,
                                 stored, computed));
   const unsigned long long fsize = ZSTD_getFrameContentSize(z, comp);
-  if (fsize == ZSTD_CONTENTSIZE_ERROR || fsize == ZSTD_CONTENTSIZE_UNKNOWN || fsize != raw)
-    throw UserError(fmt::format("{}: decompression failed: not one zstd frame of {} bytes", where, raw));
-  std::string payload(raw, '\0');
-  const std::size_t got = ZSTD_decompress(payload.data(), payload.size(), z, comp);
-  if (ZSTD_isError(got)) throw UserError(fmt::format("{}: decompression failed: {}", where, ZSTD_getErrorName(got)));
-  if (got != raw) throw UserError(fmt::format("{}: decompression gave {} bytes, expected {}", where, got, raw));
+  const uint64_t want = uint64_t(c.ray_count) * sizeof(RayRecord) + c.event_count * sizeof(Event);
+  if (fsize == ZSTD_CONTENTSIZE_ERROR || fsize == ZSTD_CONTENTSIZE_UNKNOWN || fsize != raw || raw != want)
+    throw UserError(fmt::format("{}: decompression failed: not one zstd frame of {} bytes ({} rays and {} events)",
+                                where, raw, c.ray_count, c.event_count));
   out.first_ray = c.first_ray;
   out.rays.resize(c.ray_count);
   out.events.resize(c.event_count);
-  std::memcpy(out.rays.data(), payload.data(), out.rays.size() * sizeof(RayRecord));
-  std::memcpy(out.events.data(), payload.data() + out.rays.size() * sizeof(RayRecord), out.events.size() * sizeof(Event));
+  struct Deleter {
+    void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
+  };
+  thread_local std::unique_ptr<ZSTD_DCtx, Deleter> dctx(ZSTD_createDCtx());
+  ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
+  ZSTD_inBuffer in{z, comp, 0};
+  uint64_t got = 0;
+  std::size_t ret = 1;
+  for (auto [dst, bytes] : {std::pair<void*, std::size_t>{out.rays.data(), out.rays.size() * sizeof(RayRecord)},
+                            std::pair<void*, std::size_t>{out.events.data(), out.events.size() * sizeof(Event)}}) {
+    ZSTD_outBuffer o{dst, bytes, 0};
+    while (o.pos < o.size) {
+      ret = ZSTD_decompressStream(dctx.get(), &o, &in);
+      if (ZSTD_isError(ret)) throw UserError(fmt::format("{}: decompression failed: {}", where, ZSTD_getErrorName(ret)));
+      if (ret == 0 && o.pos < o.size) break;  // frame ended early
+    }
+    got += o.pos;
+    if (o.pos < o.size) break;
+  }
+  if (got != raw || ret != 0 || in.pos != in.size)
+    throw UserError(fmt::format("{}: decompression gave {} bytes, expected {}", where, got, raw));
   out.offsets.resize(out.rays.size() + 1);
   uint64_t sum = 0;
   out.offsets[0] = 0;
@@ -693,7 +721,11 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
     throw UserError(fmt::format("{}: the rays' event counts add up to {}, the chunk holds {} events", where, total,
                                 c.event_count));
   }
-  for (std::size_t e = 0; e < out.events.size(); ++e) {
+  // Every event's kind in range: one branch-free pass, then a search only
+  // when it fails.
+  bool bad = false;
+  for (const Event& ev : out.events) bad |= static_cast<uint8_t>(ev.kind - 1) >= kEventKindMax;
+  for (std::size_t e = 0; bad && e < out.events.size(); ++e) {
     const uint8_t k = out.events[e].kind;
     if (k < 1 || k > kEventKindMax) {
       const auto r = std::upper_bound(out.offsets.begin(), out.offsets.end(), e) - out.offsets.begin() - 1;
