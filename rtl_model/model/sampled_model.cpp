@@ -10,7 +10,9 @@
 #include <memory>
 
 #include "core/error.h"
+#include "core/hash_view.h"  // mix64
 #include "rtl_model/model/cycle_model.h"
+#include "rtl_model/model/warm.h"
 #include "rtl_model/source/trace_source.h"
 
 namespace ts::rtl {
@@ -42,11 +44,34 @@ class TraceStore final : public RayStore {
     }
     for (const auto& [i, c] : cache_)
       if (i == lo) return c;
-    auto c = std::make_shared<TraceChunk>();
+    std::shared_ptr<TraceChunk> c;
+    if (cache_.size() >= 4) {
+      // Reuse the oldest chunk's buffers when no source holds it: decoding
+      // into pages already mapped is most of what a unit's read costs.
+      if (cache_.front().second.use_count() == 1) c = std::const_pointer_cast<TraceChunk>(cache_.front().second);
+      cache_.erase(cache_.begin());
+    }
+    if (!c) c = std::make_shared<TraceChunk>();
     r_.read_chunk(lo, *c);
-    if (cache_.size() >= 4) cache_.erase(cache_.begin());
     cache_.push_back({lo, c});
     return c;
+  }
+  void visit(uint64_t b, uint64_t e, const std::function<void(std::span<const Event>)>& f) const override {
+    for (uint64_t r = b; r < e;) {
+      const auto c = chunk_of(r);
+      const uint64_t end = std::min<uint64_t>(e, c->first_ray + c->rays.size());
+      for (; r < end; ++r) f(c->events_of(r - c->first_ray));
+    }
+  }
+  uint64_t events_in(uint64_t b, uint64_t e) const override {
+    uint64_t sum = 0;
+    for (uint64_t r = b; r < e;) {
+      const auto c = chunk_of(r);
+      const uint64_t end = std::min<uint64_t>(e, c->first_ray + c->rays.size());
+      sum += c->offsets[end - c->first_ray] - c->offsets[r - c->first_ray];
+      r = end;
+    }
+    return sum;
   }
 
  private:
@@ -93,6 +118,13 @@ class MemoryStore final : public RayStore {
   }
   uint64_t size() const override { return recs_.size(); }
   uint64_t total_events() const override { return events_.size(); }
+  void visit(uint64_t b, uint64_t e, const std::function<void(std::span<const Event>)>& f) const override {
+    for (uint64_t i = b; i < e && i < recs_.size(); ++i) f({events_.data() + offsets_[i], events_.data() + offsets_[i + 1]});
+  }
+  uint64_t events_in(uint64_t b, uint64_t e) const override {
+    e = std::min<uint64_t>(e, recs_.size());
+    return b < e ? offsets_[e] - offsets_[b] : 0;
+  }
   std::unique_ptr<RaySource> range(uint64_t b, uint64_t e) const override {
     auto m = std::make_unique<MemoryRaySource>();
     for (uint64_t i = b; i < e && i < recs_.size(); ++i)
@@ -131,82 +163,136 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
     store = own.get();
   }
   const uint64_t n = store->size();
-  const uint64_t U = opt_.unit_rays, W = opt_.warmup_rays;
+  const uint64_t U = opt_.unit_rays, W = opt_.warmup_rays, T = std::max<uint64_t>(1, opt_.tail_rays);
+  const uint64_t slots = config[P::unit_ray_slots];
+  const uint64_t F = opt_.warm_rays;
+  const bool sram = config.choice(P::hash_placement) == "sram";
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = thread_cpu_seconds();
 
-  // Positions of units on a grid of `slots` places of U rays; a unit at place
-  // p covers rays [p*U, p*U+U). The phase comes from the seed.
+  // Places: a grid of units of U rays; place p covers rays [p*U, p*U+U), the
+  // last one also the rays left over. Each unit is one detailed run over its
+  // W warm-up rays, its U rays and T tail rays (so that its rays run to their
+  // end among others, as they would in the whole run). Its cycles come from
+  // Little's law: the slot table is full in steady state, so the cycles a
+  // stretch of rays takes is the sum of their latencies over the slots,
+  // y = sum(retire - dispatch) / unit.ray_slots. (The difference of two
+  // runs' end times, W+U rays against W alone, is biased low: a long ray in
+  // the warm-up ends both runs and hides the unit's work; dispatch-to-dispatch
+  // intervals need a warm-up as long as the longest ray to see the slots it
+  // holds.) The last place holds the final drain, when the table empties: it
+  // is always measured, as a stratum of its own, by its dispatch times
+  // (y = end - dispatch of its first ray), and the sample is drawn from the
+  // other places.
   const uint64_t places = std::max<uint64_t>(1, n / U);
   struct UnitResult {
-    double cycles = 0;  // y: cycles of the unit's rays
-    double events = 0;  // x: their events
+    double cycles = 0;  // y: the unit's cycles
+    double events = 0;  // x: its events
   };
-  std::map<uint64_t, UnitResult> unit_cpr;  // place -> result
+  std::map<uint64_t, UnitResult> unit_cpr;  // place -> result, the sampled places
   uint64_t detailed = 0;
-  CycleModel cycle;  // no progress lines per unit
-  auto measure = [&](uint64_t place) {
-    const uint64_t b = place * U, e = std::min(n, b + U);
+  std::vector<RayTiming> timings;
+  RunOptions cycle_opt;  // no progress lines per unit
+  cycle_opt.ray_timings = &timings;
+  uint64_t warmed = 0;
+  const uint64_t last = places - 1;
+  auto measure = [&](uint64_t place) -> UnitResult {
+    const uint64_t b = place * U, e = place == last ? n : b + U;
     const uint64_t wb = b >= W ? b - W : 0;
-    uint64_t warm_cycles = 0;
-    if (wb < b) {
-      auto ws = store->range(wb, b);
-      warm_cycles = cycle.run(*ws, header, config).at("cycles").get<uint64_t>();
+    const uint64_t re = place == last ? n : std::min(n, e + T);
+    // Functional warming: the F rays before the warm-up touch the caches.
+    const uint64_t fb = wb >= F ? wb - F : 0;
+    cycle_opt.before_run = [&](MemorySystem& mem, const AddressMap& am) {
+      store->visit(fb, wb, [&](std::span<const Event> ev) { warm_ray(mem, am, sram, ev); });
+    };
+    warmed += wb - fb;
+    auto all = store->range(wb, re);
+    const uint64_t end = CycleModel(cycle_opt).run(*all, header, config).at("cycles").get<uint64_t>();
+    if (timings.size() != re - wb) TS_PANIC("sampled model: the detailed run retired a different number of rays");
+    detailed += re - wb;
+    double y = 0;
+    if (place == last) {
+      y = double(end - std::min(end, timings[b - wb].dispatch));
+    } else {
+      uint64_t lat = 0;
+      for (uint64_t i = b; i < e; ++i) lat += timings[i - wb].retire - timings[i - wb].dispatch;
+      y = double(lat) / double(slots);
     }
-    auto all = store->range(wb, e);
-    const uint64_t total = cycle.run(*all, header, config).at("cycles").get<uint64_t>();
-    detailed += (b - wb) * 2 + (e - b);
-    uint64_t events = 0;
-    {
-      auto us = store->range(b, e);
-      RayRecord rec;
-      std::vector<Event> ev;
-      while (us->next(rec, ev)) events += rec.event_count;
-    }
-    unit_cpr[place] = {double(total - std::min(total, warm_cycles)), double(events)};
+    const uint64_t events = store->events_in(b, e);
+    return {y, double(events)};
   };
-  // Systematic sample: `units` places spaced evenly from an offset drawn
-  // from the seed. Doubling the count keeps every old place (they are the
-  // even ones of the finer grid), so a target error only adds units.
-  uint64_t units = std::min<uint64_t>(std::max<uint32_t>(2, opt_.units), places);
-  const uint64_t phase_bits = (opt_.seed * 0x9e3779b97f4a7c15ull) >> 11;  // 53 bits
-  const double offset = double(phase_bits) / double(1ull << 53) * double(places) / double(units);
-  auto place_of = [&](uint64_t i, uint64_t count) {
-    const double at = std::fmod(offset + double(i) * double(places) / double(count), double(places));
-    return std::min<uint64_t>(places - 1, static_cast<uint64_t>(at));
+  const UnitResult tail = places > 1 ? measure(last) : UnitResult{};
+  const uint64_t pool = places > 1 ? last : 1;  // places the sample is drawn from
+  // Stratified random sample: the pool is cut into `units` equal strata and
+  // one place drawn at random in each (from the seed). Not a systematic
+  // sample: rays come in pixel order, so cycles per event repeats with the
+  // image rows, and evenly spaced places can fall on the same columns every
+  // time. Doubling the count halves each stratum and keeps its place in the
+  // half that holds it, drawing one in the other half, so a target error
+  // only adds units.
+  auto draw = [&](uint64_t level, uint64_t k, uint64_t lo, uint64_t hi) {
+    const uint64_t r = mix64(mix64(opt_.seed ^ (level * 0x9e3779b97f4a7c15ull)) ^ k);
+    return lo + r % (hi - lo);
   };
+  uint64_t units = std::min<uint64_t>(std::max<uint32_t>(2, opt_.units), pool);
+  std::vector<uint64_t> picks(units);
+  for (uint64_t k = 0; k < units; ++k) picks[k] = draw(units, k, k * pool / units, (k + 1) * pool / units);
+  const double total_events = double(store->total_events());
   double mean = 0, half = INFINITY, rel = INFINITY;
   bool whole = false;
   std::string note;
   for (;;) {
-    for (uint64_t i = 0; i < units; ++i) {
-      const uint64_t p = place_of(i, units);
-      if (!unit_cpr.count(p)) measure(p);
-    }
+    for (uint64_t p : picks)
+      if (!unit_cpr.count(p)) unit_cpr[p] = measure(p);
     const uint64_t m = unit_cpr.size();
     double sy = 0, sx = 0;
     for (const auto& [p, r] : unit_cpr) {
       sy += r.cycles;
       sx += r.events;
     }
-    const double events_per_ray = double(store->total_events()) / double(std::max<uint64_t>(1, n));
-    const double R = sx > 0 ? sy / sx : 0.0;  // cycles per event
-    mean = R * events_per_ray;                // cycles per ray
-    double var = 0;
-    for (const auto& [p, r] : unit_cpr) var += (r.cycles - R * r.events) * (r.cycles - R * r.events);
-    var = m > 1 ? var / double(m - 1) : INFINITY;
+    // Ratio estimator over the sampled places, plus the measured last place.
+    const double R = sx > 0 ? sy / sx : 0.0;                  // cycles per event
+    const double rest_events = std::max(0.0, total_events - tail.events);
+    mean = (tail.cycles + R * rest_events) / double(n);      // cycles per ray
+    // One unit per stratum: the variance of the residuals y - R x from the
+    // differences of neighbouring strata (Cochran 8.7), which a trend along
+    // the trace does not inflate.
+    double var = 0, prev = 0;
+    bool first = true;
+    for (const auto& [p, r] : unit_cpr) {
+      const double e = r.cycles - R * r.events;
+      if (!first) var += (e - prev) * (e - prev);
+      prev = e;
+      first = false;
+    }
+    var = m > 1 ? var / (2.0 * double(m - 1)) : INFINITY;
     const double xbar = sx / double(m);
-    // Finite population correction: the sample is part of `places` units.
-    const double fpc = places > 1 ? std::max(0.0, 1.0 - double(m) / double(places)) : 0.0;
+    // Finite population correction: the sample is part of `pool` places.
+    const double fpc = pool > 1 ? std::max(0.0, 1.0 - double(m) / double(pool)) : 0.0;
     const double se_R = xbar > 0 ? std::sqrt(var * fpc / double(m)) / xbar : INFINITY;
-    half = student_t975(m - 1) * se_R * events_per_ray;
+    whole = m >= pool;
+    half = whole ? 0.0 : student_t975(m - 1) * se_R * rest_events / double(n);
     rel = mean > 0 ? half / mean : INFINITY;
-    whole = m >= places;
-    if (run_.progress) run_.progress(m * U, places * U, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (run_.progress) run_.progress(std::min(n, (m + 1) * U), n, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (opt_.target_error <= 0 || rel <= opt_.target_error || whole) break;
-    units = std::min<uint64_t>(units * 2, places);
+    if (units * 2 > pool) {
+      picks.resize(pool);  // finer than one place a stratum: take them all
+      for (uint64_t q = 0; q < pool; ++q) picks[q] = q;
+      units = pool;
+      continue;
+    }
+    std::vector<uint64_t> finer(units * 2);
+    for (uint64_t k = 0; k < units * 2; ++k) {
+      const uint64_t lo = k * pool / (units * 2), hi = (k + 1) * pool / (units * 2);
+      const uint64_t old_pick = picks[k / 2];
+      finer[k] = old_pick >= lo && old_pick < hi ? old_pick : draw(units * 2, k, lo, hi);
+    }
+    picks.swap(finer);
+    units *= 2;
   }
-  if (whole) note = "every unit of the trace was simulated in detail: the estimate has no sampling error";
+  if (whole)
+    note = "every unit of the trace was simulated in detail: no sampling error (each unit still starts from its "
+           "warm-up rays, not from the whole run before it)";
   else if (opt_.target_error > 0 && rel > opt_.target_error) note = "target error not reached";
   else if (unit_cpr.size() < 8) note = "fewer than 8 units: the interval rests on a small sample";
   const double cpu = thread_cpu_seconds() - cpu0;
@@ -223,10 +309,15 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   j["error_bound"] = rel;
   j["interval"] = {mean - half, mean + half};
   j["rays_detailed"] = detailed;
-  j["units"] = unit_cpr.size();
-  j["estimator"] = "ratio to events (cycles per event on the units x events per ray of the trace)";
+  j["units"] = unit_cpr.size() + (places > 1 ? 1 : 0);
+  j["estimator"] =
+      "ratio to events: cycles per event on the sampled units (their latencies over the slots, Little's law) x the "
+      "other places' events, plus the last place (with the final drain), always measured";
   j["unit_rays"] = U;
   j["warmup_rays"] = W;
+  j["tail_rays"] = T;
+  j["warm_rays"] = F;
+  j["rays_warmed"] = warmed;
   j["target_error"] = opt_.target_error;
   j["seed"] = opt_.seed;
   if (!note.empty()) j["note"] = note;

@@ -1,20 +1,25 @@
 #pragma once
 // The sampled model (after SMARTS, Wunderlich et al. 2003): the cycle model
-// on a systematic sample of units of U consecutive rays, each preceded by W
-// rays of detailed warm-up (they fill the slots and warm the caches and are
-// not measured). A unit's cycles are the difference of two snapshots: the
-// cycle model run over W+U rays minus the same model over the W rays alone.
-// The rays between units are not simulated in detail (they are
-// fast-forwarded: only the units' neighbourhoods are read from the trace).
+// on a stratified random sample of units of U consecutive rays, each run in
+// detail with W warm-up rays before it (they fill the slots and queues and
+// are not measured), after F rays before those have warmed the caches
+// functionally (model/warm.h) and T tail rays after it (so its last rays finish among
+// others, not in an emptying unit). A unit's cycles follow from Little's law:
+// the sum of its rays' latencies over the slots of the table. The rays
+// between units are not simulated (only the units' neighbourhoods are read
+// from the trace). The last place of the grid, which holds the final drain,
+// is always measured and counted as it is.
 // The estimate is a ratio estimator (Cochran, Sampling Techniques, ch. 6):
-// cycles per event, measured on the units, times the events of the whole
-// trace (known from its index without reading it), per ray. Cycles per event
-// varies far less from unit to unit than cycles per ray does, since the
-// events are the work. The 95% confidence interval comes from Student's t on
-// the residuals y - R x; with a target error E it doubles the
-// number of units (new ones half way between the old) until the interval's
-// relative half-width is below E, or every ray is in a unit (then it says so).
+// cycles per event, measured on the units, times the events of the rest of
+// the trace (known from its index without reading it), per ray. Cycles per
+// event varies far less from unit to unit than cycles per ray does, since
+// the events are the work. The 95% confidence interval comes from Student's
+// t on the residuals y - R x; with a target error E it doubles the number of
+// units (new ones half way between the old) until the interval's relative
+// half-width is below E, or every ray is in a unit (then it says so).
+#include <functional>
 #include <memory>
+#include <span>
 
 #include "rtl_model/model/model.h"
 #include "traces/trace.h"
@@ -28,6 +33,11 @@ class RayStore {
   virtual uint64_t size() const = 0;
   /// Events of all rays: known without reading the rays (the trace's index).
   virtual uint64_t total_events() const = 0;
+  /// Events of rays [begin, end).
+  virtual uint64_t events_in(uint64_t begin, uint64_t end) const = 0;
+  /// Calls f with the events of each ray of [begin, end), in order, without
+  /// copying them.
+  virtual void visit(uint64_t begin, uint64_t end, const std::function<void(std::span<const Event>)>& f) const = 0;
   /// A source over rays [begin, end).
   virtual std::unique_ptr<RaySource> range(uint64_t begin, uint64_t end) const = 0;
 };
@@ -40,6 +50,8 @@ std::unique_ptr<RayStore> memory_ray_store(RaySource& source);
 struct SampleOptions {
   uint32_t unit_rays = 256;      ///< U: rays measured per unit
   uint32_t warmup_rays = 256;    ///< W: detailed warm-up rays before each unit
+  uint32_t tail_rays = 128;      ///< T: detailed rays after each unit, so its rays end among others
+  uint32_t warm_rays = 2048;     ///< F: rays before the warm-up that only warm the caches (functional warming)
   uint32_t units = 16;           ///< starting number of units
   double target_error = 0;       ///< relative half-width at 95% to reach; 0: take `units` once
   uint64_t seed = 1;             ///< phase of the systematic sample

@@ -17,6 +17,13 @@
 
 namespace ts::rtl {
 
+/// When a ray was loaded into its slot and when it retired (for sampling,
+/// where throughput is read off dispatch times, and for heat maps).
+struct RayTiming {
+  uint64_t dispatch = 0;
+  uint64_t retire = 0;
+};
+
 struct UnitContext {
   const Config* cfg = nullptr;
   const TraceInfo* trace = nullptr;
@@ -24,6 +31,9 @@ struct UnitContext {
   std::vector<Slot> slots;                 ///< the slot table, unit.ray_slots entries
   std::vector<std::vector<Event>> events;  ///< the events of the ray in each slot
   IMemory* memory = nullptr;
+  /// When set, the dispatcher notes each ray's timing, indexed by its place
+  /// in the source.
+  std::vector<RayTiming>* timings = nullptr;
   /// Bumped by every unit that moves work; the watchdog fires when it stops.
   uint64_t progress = 0;
 

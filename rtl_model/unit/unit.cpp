@@ -85,6 +85,9 @@ Unit::~Unit() = default;
 
 uint64_t Unit::run(const RunOptions& opt) {
   const bool fast_forward = cfg_[P::sim_fast_forward] != 0;
+  ctx_.timings = opt.ray_timings;
+  if (opt.before_run) opt.before_run(*mem_, amap_);
+  if (ctx_.timings) ctx_.timings->clear();
   const uint64_t window = cfg_[P::watchdog_cycles];
   const auto t0 = std::chrono::steady_clock::now();
   double next_report = opt.progress_every_s;

@@ -48,6 +48,12 @@ struct RunOptions {
   /// rays retired, rays in the source (0 unknown), host seconds so far.
   std::function<void(uint64_t done, uint64_t total, double seconds)> progress;
   double progress_every_s = 2.0;
+  /// When set, filled with every ray's dispatch and retire cycles (index:
+  /// the ray's place in the source).
+  std::vector<RayTiming>* ray_timings = nullptr;
+  /// When set, called once before the first cycle with the unit's memory
+  /// system and address map (the sampled model warms the caches there).
+  std::function<void(MemorySystem&, const AddressMap&)> before_run;
 };
 
 class Unit {

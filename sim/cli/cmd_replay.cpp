@@ -5,9 +5,11 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/heatmap.h"
 #include "core/error.h"
 #include "rtl_model/config/config.h"
 #include "rtl_model/model/model.h"
+#include "rtl_model/model/functional_model.h"
 #include "rtl_model/model/sampled_model.h"
 #include "rtl_model/source/trace_source.h"
 #include "rtl_model/stats/text_printer.h"
@@ -25,6 +27,7 @@ void register_replay(CLI::App& app) {
     bool json = false;
     bool quiet = false;
     rtl::SampleOptions sample;
+    std::string heatmap;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("replay", "Replay a trace in a model of the traversal unit and print its statistics");
@@ -43,6 +46,14 @@ void register_replay(CLI::App& app) {
   g->add_option("--warmup-rays", a->sample.warmup_rays, "rays of detailed warm-up before each unit")
       ->check(CLI::Range(0u, 1u << 24))
       ->capture_default_str();
+  g->add_option("--warm-rays", a->sample.warm_rays,
+                "rays before each unit's warm-up that only warm the caches (functional warming; 0: none)")
+      ->check(CLI::Range(0u, 1u << 24))
+      ->capture_default_str();
+  g->add_option("--tail-rays", a->sample.tail_rays,
+                "rays simulated in detail after each unit, so that its rays end among others")
+      ->check(CLI::Range(1u, 1u << 24))
+      ->capture_default_str();
   g->add_option("--units", a->sample.units, "sample units to start with (at least 2)")
       ->check(CLI::Range(2u, 1u << 24))
       ->capture_default_str();
@@ -51,6 +62,10 @@ void register_replay(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   g->add_option("--sample-seed", a->sample.seed, "seed of the sample's phase")->capture_default_str();
+  cmd->add_option("--heatmap", a->heatmap,
+                  "write per-pixel cycles, nodes visited and hash lookups to this OpenEXR file (and FILE.f32 with "
+                  "FILE.f32.json beside it for previews); cycle and functional models")
+      ->check([](const std::string& s) { return s.empty() ? std::string("needs a file name") : std::string(); });
   cmd->add_flag("--json", a->json, "print one JSON object");
   cmd->add_flag("--quiet", a->quiet, "no progress lines on stderr");
   cmd->callback([a]() {
@@ -76,6 +91,13 @@ void register_replay(CLI::App& app) {
                                   total ? 100.0 * double(done) / double(total) : 0.0, double(done) / s / 1e3));
       };
     }
+    if (!a->heatmap.empty() && a->model == "sampled")
+      throw UserError("--heatmap needs every ray simulated: use --model cycle or --model functional");
+    if (!a->heatmap.empty() && (h.width == 0 || h.height == 0))
+      throw UserError(fmt::format("{}: the trace holds no image size, so it has no heat map", a->file));
+    std::vector<rtl::RayTiming> timings;
+    std::vector<rtl::FunctionalRay> per_ray;
+    if (!a->heatmap.empty()) opt.ray_timings = &timings;
     std::unique_ptr<rtl::Model> model;
     std::unique_ptr<rtl::RayStore> store;
     if (a->model == "sampled") {
@@ -84,8 +106,45 @@ void register_replay(CLI::App& app) {
       model = std::make_unique<rtl::SampledModel>(opt, a->sample, store.get());
     } else {
       model = rtl::make_model(a->model, opt);
+      if (auto* f = dynamic_cast<rtl::FunctionalModel*>(model.get()); f && !a->heatmap.empty()) f->record_rays(&per_ray);
     }
     nlohmann::json j = model->run(source, h, cfg);
+    if (!a->heatmap.empty()) {
+      HeatMap m(h.width, h.height, {"cycles", "nodes", "hash_lookups"},
+                {a->model == "cycle" ? "cycles, load to retire"
+                                     : "cycles, operations in series",
+                 "nodes visited", "hash lookups"});
+      m.model = a->model;
+      // The trace again, for each ray's pixel and counts.
+      rtl::TraceRaySource again(reader, a->rays);
+      RayRecord rec;
+      std::vector<Event> ev;
+      uint64_t i = 0;
+      while (again.next(rec, ev)) {
+        uint32_t nodes = 0, lookups = 0;
+        for (uint32_t e = 0; e < rec.event_count; ++e) {
+          const auto k = static_cast<EventKind>(ev[e].kind);
+          nodes += k == EventKind::NodeFetch || k == EventKind::Leaf;
+          lookups += k == EventKind::HashRead;
+        }
+        double cycles = 0;
+        if (a->model == "cycle") {
+          if (i >= timings.size()) throw UserError("heat map: the cycle model retired fewer rays than the trace holds");
+          cycles = double(timings[i].retire - timings[i].dispatch);
+        } else {
+          if (i >= per_ray.size()) throw UserError("heat map: the model reported fewer rays than the trace holds");
+          cycles = double(per_ray[i].latency);
+        }
+        m.add(rec.pixel, 0, cycles);
+        m.add(rec.pixel, 1, nodes);
+        m.add(rec.pixel, 2, lookups);
+        ++i;
+      }
+      const auto files = write_heatmap(m, a->heatmap);
+      j["heatmap"] = {{"exr", files[0]}, {"raw", files[1]}, {"sidecar", files[2]}, {"width", h.width},
+                      {"height", h.height}, {"channels", m.channels}};
+      if (!a->quiet) progress_line(fmt::format("replay: heat map written to {}", files[0]));
+    }
     j["trace"] = h.to_json();
     j["trace"]["file"] = a->file;
     if (a->json) {

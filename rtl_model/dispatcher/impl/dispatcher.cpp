@@ -83,6 +83,10 @@ void Dispatcher::retire(SlotId id, uint64_t now) {
   latency_sum_ += lat;
   latency_max_ = std::max(latency_max_, lat);
   latency_min_ = std::min(latency_min_, lat);
+  if (ctx_.timings) {
+    if (ctx_.timings->size() <= s.ray) ctx_.timings->resize(s.ray + 1);
+    (*ctx_.timings)[s.ray] = {s.dispatch_cycle, now};
+  }
   ctx_.enter(id, Where::Free, now);
   free_.push(id);
   --in_flight_;

@@ -120,6 +120,21 @@ uint64_t MemorySystem::fill(Cache& c, uint32_t slot, uint64_t line, const MemReq
   return line_ready;
 }
 
+void MemorySystem::warm(Table table, uint64_t addr, uint32_t bytes, bool write) {
+  Cache& c = caches_[kCacheOfTable[static_cast<int>(table)]].cache;
+  if (!c.enabled() || bytes == 0) return;
+  for (uint64_t line = c.line_of(addr), last = c.line_of(addr + bytes - 1); line <= last; ++line) {
+    uint32_t slot = c.find(line);
+    if (slot == Cache::kMiss) {
+      slot = c.victim(line);
+      c.install(slot, line);
+      c.meta(slot).ready = 0;
+    }
+    if (write) c.meta(slot).dirty = true;
+    c.touch(slot);
+  }
+}
+
 MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
   CacheState& cs = caches_[kCacheOfTable[static_cast<int>(r.table)]];
   TableStats& ts = tables_[static_cast<int>(r.table)];

@@ -38,6 +38,11 @@ class MemorySystem final : public IMemory {
   void report(StatSet& stats) const override;
 
   MemReply access(const MemRequest& r, uint64_t now) override;
+  /// Functional warming (the sampled model): the access's lines are looked
+  /// up and, on a miss, installed as if already there; LRU order and dirty
+  /// bits change as access() would change them. No time passes, no bytes
+  /// move and no statistic counts it.
+  void warm(Table table, uint64_t addr, uint32_t bytes, bool write);
   /// The cycle the next read in flight comes back (kNever: none), for the
   /// watchdog: the units waiting on memory hold their own reply times, so
   /// the memory system itself never needs to operate.
