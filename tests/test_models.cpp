@@ -3,15 +3,18 @@
 // cycle model's answer, and --target-error stops below its target.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
+#include "cli/heatmap.h"
 #include "test_util.h"
 
 namespace {
@@ -41,7 +44,12 @@ const std::string& trace(const std::string& method, const std::string& rays, con
                .string();
     const std::string wh = size == "small" ? "--width 48 --height 36" : "--width 128 --height 96";
     const std::string blocks = method == "hash" ? "--blocks uncle,grand_uncle,postponed" : "";
-    run("capture default --rays " + rays + " --method " + method + " " + blocks + " " + wh + " -o " + path);
+    // "conference": a real scene, from inside the room, 160x120.
+    const std::string scene = size == "conference" ? std::string(TRAILSIM_SHARED_SCENES) +
+                                                         "/conference.glb --camera 0,300,0,1000,200,300,0,1,0,60"
+                                                   : "default";
+    const std::string res = size == "conference" ? "--width 160 --height 120" : wh;
+    run("capture " + scene + " --rays " + rays + " --method " + method + " " + blocks + " " + res + " -o " + path);
   }
   return path;
 }
@@ -77,6 +85,62 @@ TEST(Models, SampledIntervalCoversTheCycleModelOn19Of20Seeds) {
     EXPECT_GT(s["rays_detailed"].get<double>(), 0.0);
   }
   EXPECT_GE(covered, 19) << "cycle model: " << truth << " cycles/ray";
+}
+
+// The same on a real scene, with the sampled model's defaults for warming
+// (functional and detailed) and units of 128 rays.
+TEST(Models, SampledIntervalCoversTheCycleModelOn19Of20SeedsOnConference) {
+  if (!std::filesystem::exists(std::string(TRAILSIM_SHARED_SCENES) + "/conference.glb"))
+    GTEST_SKIP() << "skipped: " << TRAILSIM_SHARED_SCENES << "/conference.glb is not there";
+  const std::string t = trace("hash", "diffuse", "conference");
+  const double truth = replay(t, "--model cycle")["cycles_per_ray"].get<double>();
+  int covered = 0;
+  double worst = 0;
+  for (int seed = 1; seed <= 20; ++seed) {
+    const auto s = replay(t, "--model sampled --units 16 --unit-rays 128 --sample-seed " + std::to_string(seed));
+    const double lo = s["interval"][0].get<double>(), hi = s["interval"][1].get<double>();
+    if (lo <= truth && truth <= hi) ++covered;
+    worst = std::max(worst, std::abs(s["cycles_per_ray"].get<double>() / truth - 1));
+    EXPECT_LT(s["rays_detailed"].get<double>(), s["rays"].get<double>()) << "the sample must be a sample";
+  }
+  EXPECT_GE(covered, 19) << "cycle model: " << truth << " cycles/ray; largest error " << worst;
+}
+
+// --heatmap: the OpenEXR file holds the three channels, and each channel
+// adds up to the replay's own totals.
+TEST(Models, HeatMapChannelsAddUpToTheReplayTotals) {
+  const std::string t = trace("hash", "primary", "small");
+  const std::string exr = (std::filesystem::temp_directory_path() /
+                           ("trailsim_heat_" + std::to_string(::getpid()) + ".exr"))
+                              .string();
+  for (const char* model : {"cycle", "functional"}) {
+    const auto j = replay(t, std::string("--model ") + model + " --heatmap " + exr);
+    ASSERT_TRUE(j.contains("heatmap")) << model;
+    const ts::ExrImage img = ts::read_exr(exr);
+    EXPECT_EQ(img.width, 48u);
+    EXPECT_EQ(img.height, 36u);
+    std::map<std::string, double> sum;
+    for (std::size_t c = 0; c < img.names.size(); ++c)
+      for (float v : img.planes[c]) sum[img.names[c]] += v;
+    ASSERT_EQ(sum.size(), 3u);
+    EXPECT_DOUBLE_EQ(sum["nodes"], j["traversal"]["node_visits"].get<double>()) << model;
+    EXPECT_DOUBLE_EQ(sum["hash_lookups"], j["lookups"]["hash"].get<double>()) << model;
+    if (std::string(model) == "cycle") {  // every ray's latency, load to retire
+      EXPECT_NEAR(sum["cycles"], j["ray_latency"]["mean"].get<double>() * j["rays"].get<double>(), 1.0);
+    }
+    EXPECT_GT(sum["cycles"], 0.0);
+    EXPECT_TRUE(std::filesystem::exists(exr + ".f32.json"));
+    EXPECT_EQ(std::filesystem::file_size(exr + ".f32"), 48u * 36u * 3u * sizeof(float));
+  }
+  // The sampled model has no per-ray answer: refused, and nothing written.
+  std::filesystem::remove(exr);
+  const int rc = std::system((std::string(TRAILSIM_BINARY) + " replay " + t + " --model sampled --quiet --heatmap " +
+                              exr + " >/dev/null 2>&1")
+                                 .c_str());
+  EXPECT_NE(rc, 0);
+  EXPECT_FALSE(std::filesystem::exists(exr));
+  std::filesystem::remove(exr + ".f32");
+  std::filesystem::remove(exr + ".f32.json");
 }
 
 TEST(Models, TargetErrorStopsBelowItsTarget) {
