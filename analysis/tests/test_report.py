@@ -57,3 +57,4 @@ def test_report_shows_failed_steps(run_dir):
     (run_dir / "index.json").write_text(json.dumps(idx))
     html = report.write_report(run_dir).read_text(encoding="utf-8")
     assert "1 step(s) failed" in html and "trailsim replay x.trace --model cycle" in html
+    assert "<h2>What-ifs</h2>" not in html  # only with --whatifs (or settings.whatifs in the index)

@@ -184,6 +184,7 @@ def test_stopped_sweep_resumes_without_running_a_point_twice(tmp_path):
     assert first.returncode == SW.EXIT_INCOMPLETE, first.stderr[-3000:]
     assert len(points(out)) == 2 and len(commands(log, "replay")) == 2
     assert list(O.read_table(out)["status"]) == ["ok", "ok", "pending", "pending"]
+    assert "2 of 4 point(s) not run yet" in (out / "report.html").read_text(encoding="utf-8")
     # The rest on a Dask cluster: the same point files, the done ones skipped.
     second = run_sweep(f, "--workers", 2, "--out", out, trailsim=wrapper)
     assert second.returncode == 0, second.stderr[-3000:]
@@ -194,6 +195,10 @@ def test_stopped_sweep_resumes_without_running_a_point_twice(tmp_path):
     recs = points(out)
     assert len(recs) == 4 and all(r["status"] == "ok" and r["attempts"] == 1 for r in recs.values())
     assert len({r["run_id"] for r in recs.values()}) == 2
+    # The report was written again by the resumed run: every point, all ok.
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "All 4 points ok." in html and "not run yet" not in html
+    assert all(f'href="points/{pid}.json"' in html for pid in recs)
     # A third run has nothing to do.
     third = run_sweep(f, "--serial", "--out", out, trailsim=wrapper)
     assert third.returncode == 0 and len(commands(log, "replay")) == 4
@@ -222,6 +227,9 @@ chart: {x: memory.latency, y: cycles_per_ray}
     assert "FAILED: memory.latency=0" in p.stderr
     rec = points(out)[df.loc[0, "point"]]
     assert rec["status"] == "failed" and "out of range" in rec["error"]
+    html = (out / "report.html").read_text(encoding="utf-8")
+    failed = html[html.index("<h2>Failed points</h2>"):]
+    assert "1 of 3 point(s) failed" in html and "memory.latency=0" in failed and "out of range" in failed
     assert len(commands(log, "replay")) == 2 + 2
     # Started again, the failed point counts as done unless --retry-failed.
     again = run_sweep(f, "--serial", "--out", out, trailsim=wrapper)

@@ -4,7 +4,9 @@
   report     write report.html from a folder of trailsim JSON files (+ index.json)
   charts     draw the charts of such a folder as PNG files
   heatmap    PNG previews of a raw float32 heat map (see analysis/README.md)
-  sweep      run a parameter sweep (YAML) of replays on Dask; table and charts (sweep --help)
+  sweep      run a parameter sweep (YAML) of replays on Dask; table, charts, report.html (sweep --help)
+  sweep-report  write a sweep's report.html again from its output folder
+  whatifs    run the five ready-made what-ifs on one scene; one report with a reading of each chart
 """
 
 from __future__ import annotations
@@ -20,9 +22,11 @@ def _report(argv: list[str]) -> int:
     ap.add_argument("--index", help="index JSON (default: FOLDER/index.json; without one, files are classified "
                                     "by their keys)")
     ap.add_argument("-o", "--output", help="HTML file (default: FOLDER/report.html)")
+    ap.add_argument("--whatifs", metavar="DIR", help="link the what-if report in DIR (from `whatifs --out DIR`), "
+                                                     "with its readings (default: the index's settings.whatifs)")
     a = ap.parse_args(argv)
     from trailsim_analysis import report
-    print(report.write_report(a.folder, a.index, a.output))
+    print(report.write_report(a.folder, a.index, a.output, whatifs=a.whatifs))
     return 0
 
 
@@ -74,12 +78,23 @@ def _sweep(argv: list[str]) -> int:
     return sweep.main(argv)
 
 
+def _sweep_report(argv: list[str]) -> int:
+    from trailsim_analysis import sweep_report
+    return sweep_report.main(argv)
+
+
+def _whatifs(argv: list[str]) -> int:
+    from trailsim_analysis import whatifs
+    return whatifs.main(argv)
+
+
 def _speed_accuracy(argv: list[str]) -> int:
     from trailsim_analysis import speed_accuracy
     return speed_accuracy.main(argv)
 
 
-COMMANDS = {"speed-accuracy": _speed_accuracy, "main-job": _main_job, "report": _report, "charts": _charts, "heatmap": _heatmap, "sweep": _sweep}
+COMMANDS = {"speed-accuracy": _speed_accuracy, "main-job": _main_job, "report": _report, "charts": _charts,
+            "heatmap": _heatmap, "sweep": _sweep, "sweep-report": _sweep_report, "whatifs": _whatifs}
 
 
 def main(argv: list[str] | None = None) -> int:

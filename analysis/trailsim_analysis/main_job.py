@@ -328,6 +328,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--trailsim", help="trailsim binary (default: $TRAILSIM_BUILD_DIR/bin/trailsim or build/bin/trailsim)")
     ap.add_argument("--keep-traces", action="store_true", help="keep the trace files (deleted after replay otherwise)")
     ap.add_argument("--step-timeout", type=float, default=600.0, help="seconds one command may take (default 600)")
+    ap.add_argument("--whatifs", metavar="DIR",
+                    help="link the report to the what-if report in DIR (made by scripts/whatifs.sh --out DIR, "
+                         "which the main job does not run); noted as missing when DIR has none")
     a = ap.parse_args(argv)
     if a.width < 1 or a.height < 1:
         ap.error("--width and --height must be at least 1")
@@ -369,6 +372,8 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(out_dir / "traces", ignore_errors=True)
     settings = {"scene": a.scene, "width": a.width, "height": a.height, "models": models, "jobs": a.jobs,
                 "threads": threads, "trailsim": str(trailsim), "traces_kept": bool(a.keep_traces)}
+    if a.whatifs:
+        settings["whatifs"] = str(Path(a.whatifs).resolve())
     write_index(out_dir, steps, outcomes, settings, trailsim_version(trailsim), time.monotonic() - t0)
 
     from trailsim_analysis import report  # matplotlib is slow to import: only now

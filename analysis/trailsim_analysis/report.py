@@ -250,10 +250,48 @@ def raw_section(ds: S.Dataset, index_path: Path | None) -> str:
     return "\n".join(out) or '<p class="na">No JSON files.</p>'
 
 
+def whatifs_section(report_dir: Path, whatifs: str | Path) -> str:
+    """A link to the what-if report (whatifs.py) in folder `whatifs` (or the
+    HTML file itself), with each what-if's reading; a note when there is
+    none there."""
+    import os
+
+    from trailsim_analysis.sweep_tasks import read_json
+
+    w = Path(whatifs)
+    html_file = w if w.suffix == ".html" else w / "whatifs.html"
+    if not html_file.is_file():
+        return (f'<p class="na">No what-if report in {esc(w)} (run <code>./scripts/whatifs.sh --out {esc(w)}</code> '
+                "to make one).</p>")
+    try:
+        href = os.path.relpath(html_file, report_dir).replace(os.sep, "/")
+    except ValueError:
+        href = html_file.resolve().as_uri()
+    summary = read_json(html_file.with_name("whatifs.json"))
+    summary = summary if isinstance(summary, dict) else {}
+    st = summary.get("settings") or {}
+    where = ", ".join(f"{k} {esc(st[k])}" for k in ("scene", "resolution") if st.get(k))
+    out = [f'<p>The ready-made what-ifs{" (" + where + ")" if where else ""}, each chart with its reading: '
+           f'<a href="{esc(href)}">{esc(html_file)}</a></p>']
+    items = []
+    for e in summary.get("whatifs") or []:
+        if not isinstance(e, dict) or not e.get("name"):
+            continue
+        items.append(f'<li><a href="{esc(href)}#{esc(e["name"])}"><b>{esc(e["name"])}</b></a>'
+                     + (f' ({esc(e.get("status"))})' if e.get("status") and e.get("status") != "ok" else "")
+                     + f': {esc(e.get("reading") or "no results")}</li>')
+    if items:
+        out.append("<ul>" + "".join(items) + "</ul>")
+    return "\n".join(out)
+
+
 def write_report(folder: str | Path, index: str | Path | None = None, out: str | Path | None = None,
-                 title: str = "trailsim report") -> Path:
+                 title: str = "trailsim report", whatifs: str | Path | None = None) -> Path:
     """Draws the charts into FOLDER/charts/ and writes FOLDER/report.html (or
-    `out`). Returns the report's path."""
+    `out`). `whatifs`: a folder of the what-ifs command (whatifs.py), linked
+    from the report with their readings (default: the index's
+    ``settings.whatifs``, if any; none: no such section). Returns the
+    report's path."""
     folder = Path(folder)
     ds = S.load_dataset(folder, index)
     index_path = Path(index) if index else folder / "index.json"
@@ -265,6 +303,9 @@ def write_report(folder: str | Path, index: str | Path | None = None, out: str |
     pngs = C.draw_all(ds, charts_dir)
 
     settings = ds.index.get("settings") or {}
+    if whatifs is None and settings.get("whatifs"):
+        whatifs = settings["whatifs"]
+    out = Path(out) if out else folder / "report.html"
     sub = []
     if ds.index.get("created"):
         sub.append(f"made {esc(ds.index['created'])}")
@@ -301,6 +342,7 @@ def write_report(folder: str | Path, index: str | Path | None = None, out: str |
         relative_speed_table(rel),
         "<h2>Speed against accuracy</h2>",
         speed_accuracy_table(sa),
+        *(["<h2>What-ifs</h2>", whatifs_section(out.parent.resolve(), whatifs)] if whatifs else []),
         "<h2>Checks against Embree</h2>",
         checks_table(checks),
         "<h2>Heat maps</h2>",
@@ -311,6 +353,6 @@ def write_report(folder: str | Path, index: str | Path | None = None, out: str |
     ]
     doc = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{esc(title)}</title>'
            f"<style>{CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
-    out = Path(out) if out else folder / "report.html"
-    out.write_text(doc, encoding="utf-8")
-    return out
+    from trailsim_analysis.sweep_report import atomic_write_text  # noqa: PLC0415 (it imports this module)
+
+    return atomic_write_text(out, doc)

@@ -19,7 +19,8 @@ Output folder::
     traces/KEY.trace       the captured traces (KEY.json: the capture's summary)
     table.parquet, table.csv   one row per point: every parameter and every scalar statistic
     charts/NAME.png        the sweep's charts (NAME.csv: the numbers drawn)
-    sweep.json             summary of the last run: counts, elapsed time, files
+    sweep.json             summary of the last run: counts, elapsed time, command, files
+    report.html            the sweep's report (sweep_report): settings, the reading, charts, every point
 
 Point and trace files are written atomically (temporary name, then
 os.replace): a sweep stopped at any moment and started again skips the
@@ -40,6 +41,7 @@ import itertools
 import json
 import os
 import re
+import shlex
 import signal
 import subprocess
 import sys
@@ -593,6 +595,16 @@ def default_out(sw: Sweep, points: list[dict]) -> Path:
     return REPO_ROOT / "out" / "sweeps" / f"{_slug(sw.name)}-{sc}-{rs}"
 
 
+def write_plan(out: Path, sw: Sweep, points: list[dict]) -> Path:
+    """OUT/plan.json: the sweep (name, description, fixed values, axes,
+    charts) and every point, written before anything runs."""
+    return T.atomic_write_json(Path(out) / "plan.json", {
+        "format": "trailsim-sweep-plan", "version": 1, "name": sw.name, "description": sw.description,
+        "source": str(sw.source) if sw.source else None, "fixed": sw.fixed,
+        "axes": [{"key": x.key, "column": column_of(x.key), "values": x.values, "labels": x.labels} for x in sw.axes],
+        "charts": sw.charts, "points": points})
+
+
 def point_done(out: Path, pid: str, retry_failed: bool) -> dict | None:
     """The point's record when it is done (ok, or failed unless retry_failed)."""
     rec = T.read_json(out / "points" / f"{pid}.json")
@@ -632,8 +644,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--timeout", type=float, default=3600.0, help="seconds one trailsim command may take (default 3600)")
     ap.add_argument("--retry-failed", action="store_true", help="run again the points recorded as failed")
     ap.add_argument("--dry-run", action="store_true", help="list the points and traces, run nothing")
-    ap.add_argument("--no-charts", action="store_true", help="write the table but no charts")
+    ap.add_argument("--no-charts", action="store_true", help="write the table and report but no charts")
+    argv = list(sys.argv[1:] if argv is None else argv)
     a = ap.parse_args(argv)
+    a.command = "python -m trailsim_analysis sweep " + shlex.join(str(x) for x in argv)
     if a.workers < 1:
         ap.error("--workers must be at least 1")
     if a.max_points is not None and a.max_points < 0:
@@ -705,11 +719,7 @@ def _main(a: argparse.Namespace) -> int:
 
     out.mkdir(parents=True, exist_ok=True)
     run_id = uuid.uuid4().hex
-    T.atomic_write_json(out / "plan.json", {
-        "format": "trailsim-sweep-plan", "version": 1, "name": sw.name, "description": sw.description,
-        "source": str(sw.source) if sw.source else None, "fixed": sw.fixed,
-        "axes": [{"key": x.key, "column": column_of(x.key), "values": x.values, "labels": x.labels} for x in sw.axes],
-        "charts": sw.charts, "points": points})
+    write_plan(out, sw, points)
 
     done = {p["id"]: r for p in points if (r := point_done(out, p["id"], a.retry_failed))}
     todo = [p for p in points if p["id"] not in done]
@@ -761,45 +771,77 @@ def _main(a: argparse.Namespace) -> int:
                 if cluster is not None:
                     cluster.close()
 
-    # The table comes from the point files, whatever ran them (and whenever).
-    from trailsim_analysis import sweep_output as O
+    # The table, charts, sweep.json and report.html come from the point files,
+    # whatever ran them (and whenever): a resumed sweep writes them all anew.
+    summary = {"run_id": run_id, "mode": mode, "workers": workers, "ran_this_time": progress.ran,
+               "captured_this_time": progress.captured, "command": a.command, "cwd": os.getcwd()}
+    res = write_outputs(out, sw, points, summary, charts=not a.no_charts, log=progress.line, t0=t0)
+    tables, charts = res["tables"], res["charts"]
+    elapsed = time.monotonic() - t0
+    n_ok, n_failed, n_pending = res["ok"], res["failed"], res["pending"]
+    progress.line(f"done: {n_ok} ok, {n_failed} failed, {n_pending} not run; {progress.ran} point(s) and "
+                  f"{progress.captured} capture(s) this time, {elapsed:.1f}s")
+    for f in res["failures"]:
+        print(f"FAILED: {f['label']}: {f['error']}", file=sys.stderr)
+    print(f"output folder: {out}")
+    for t in tables:
+        print(f"table: {t}")
+    for c in charts:
+        print(f"chart: {c}")
+    if res.get("report"):
+        print(f"report: {res['report']}")
+    if n_pending:
+        print(f"{n_pending} point(s) not run yet: run the same command again to go on", file=sys.stderr)
+        return EXIT_INCOMPLETE
+    return EXIT_POINTS_FAILED if n_failed else EXIT_OK
 
+
+def write_outputs(out: Path, sw: Sweep, points: list[dict], summary: dict | None = None, charts: bool = True,
+                  log=None, t0: float | None = None) -> dict:
+    """What a sweep writes once its points have run (or some of them): the
+    table (from the point files in OUT/points), the charts, sweep.json (the
+    counts, failures and `summary`: run id, mode, command; the seconds since
+    the monotonic time `t0`, charts included) and report.html (sweep_report).
+    Returns {"table", "tables", "charts", "report", "ok", "failed", "pending",
+    "failures"}."""
+    from trailsim_analysis import sweep_output as O
+    from trailsim_analysis import sweep_report as R
+
+    out = Path(out)
+    log = log or (lambda text: print(f"sweep {text}", file=sys.stderr))
+    labels = {p["id"]: point_label(p, sw) for p in points}
     records = {p["id"]: T.read_json(out / "points" / f"{p['id']}.json") for p in points}
     df = O.build_table(points, records, sw)
     tables = O.write_table(df, out)
-    charts = []
-    if not a.no_charts:
+    pngs = []
+    if charts:
         units = O.stat_units(records.values())
         for spec in sw.charts:
             png, data = O.draw_chart(df, spec, sw, out / "charts", units)
-            charts.append(str(png))
-            progress.line(f"chart {png}")
+            pngs.append(str(png))
+            log(f"chart {png}")
             if data is not None and not data.empty:
                 print(f"{spec['name']}: {spec['y']} by {spec['x']}", file=sys.stderr)
                 print(data.to_string(), file=sys.stderr)
     n_ok = int((df["status"] == "ok").sum())
     n_failed = int((df["status"] == "failed").sum())
     n_pending = int((df["status"] == "pending").sum())
-    elapsed = time.monotonic() - t0
+    failures = [{"point": r["point"], "label": labels[r["point"]], "error": r.get("error")}
+                for r in records.values() if isinstance(r, dict) and r.get("status") == "failed"]
+    summary = dict(summary or {})
+    if t0 is not None:
+        summary["elapsed_seconds"] = round(time.monotonic() - t0, 3)
     T.atomic_write_json(out / "sweep.json", {
-        "format": "trailsim-sweep", "version": 1, "name": sw.name, "run_id": run_id,
-        "finished": _dt.datetime.now().isoformat(timespec="seconds"), "mode": mode, "workers": workers,
-        "elapsed_seconds": round(elapsed, 3), "points": len(points), "ok": n_ok, "failed": n_failed,
-        "pending": n_pending, "ran_this_time": progress.ran, "traces": len(traces),
-        "captured_this_time": progress.captured, "tables": [str(t) for t in tables], "charts": charts,
-        "failures": [{"point": r["point"], "label": labels[r["point"]], "error": r.get("error")}
-                     for r in records.values() if isinstance(r, dict) and r.get("status") == "failed"]})
-    progress.line(f"done: {n_ok} ok, {n_failed} failed, {n_pending} not run; {progress.ran} point(s) and "
-                  f"{progress.captured} capture(s) this time, {elapsed:.1f}s")
-    for r in records.values():
-        if isinstance(r, dict) and r.get("status") == "failed":
-            print(f"FAILED: {labels[r['point']]}: {r.get('error')}", file=sys.stderr)
-    print(f"output folder: {out}")
-    for t in tables:
-        print(f"table: {t}")
-    for c in charts:
-        print(f"chart: {c}")
-    if n_pending:
-        print(f"{n_pending} point(s) not run yet: run the same command again to go on", file=sys.stderr)
-        return EXIT_INCOMPLETE
-    return EXIT_POINTS_FAILED if n_failed else EXIT_OK
+        "format": "trailsim-sweep", "version": 1, "name": sw.name, **summary,
+        "finished": _dt.datetime.now().isoformat(timespec="seconds"), "points": len(points), "ok": n_ok,
+        "failed": n_failed, "pending": n_pending, "traces": len({p["trace_key"] for p in points}),
+        "tables": [str(t) for t in tables], "charts": pngs, "report": str(out / R.REPORT_NAME),
+        "failures": failures})
+    report = None
+    try:
+        report = R.write_sweep_report(out)
+        log(f"report {report}")
+    except Exception as err:  # the table and charts are there: say so, do not lose the sweep's exit status
+        print(f"sweep: writing {out / R.REPORT_NAME} failed: {type(err).__name__}: {err}", file=sys.stderr)
+    return {"table": df, "tables": tables, "charts": pngs, "report": report, "ok": n_ok, "failed": n_failed,
+            "pending": n_pending, "failures": failures}
