@@ -9,6 +9,7 @@
 #include "cli/common.h"
 #include "core/error.h"
 #include "golden/atlas.h"
+#include "rtl_model/model/atlas_cases.h"
 
 namespace ts {
 
@@ -35,6 +36,7 @@ void register_atlas(CLI::App& app) {
     o.shared_scenes = !a->no_shared;
     o.shared_dir = a->shared_dir;
     o.progress = [](const std::string& s) { progress_line(s); };
+    rtl::register_model_atlas_cases();
     const auto rows = run_atlas(o);
     const nlohmann::json j = atlas_to_json(rows);
     if (!a->write.empty()) write_file_atomic(a->write, j.dump(1) + "\n");
