@@ -258,7 +258,9 @@ TEST(Rays, DeterministicAndSecondaryCountsAddUp) {
     const RayBatch y = make_rays(t, b.scene, b.bvh, v, o);
     ASSERT_EQ(x.rays.size(), y.rays.size());
     EXPECT_EQ(0, std::memcmp(x.rays.data(), y.rays.data(), x.rays.size() * sizeof(Ray)));
-    if (t != RayType::Primary) EXPECT_EQ(x.rays.size() + x.not_generated, 64u * 48u);
+    if (t != RayType::Primary) {
+      EXPECT_EQ(x.rays.size() + x.not_generated, 64u * 48u);
+    }
   }
   o.seed = 2;
   const RayBatch d1 = make_rays(RayType::Diffuse, b.scene, b.bvh, v, o);

@@ -142,6 +142,8 @@ nlohmann::json CheckResult::to_json() const {
   j["mismatch_examples"] = examples;
   j["embree_missed_confirmed_hits"] = reference_misses;
   j["embree_missed_examples"] = reference_examples;
+  j["equal_t_ties_other_surface"] = equal_t_ties;
+  j["equal_t_tie_examples"] = tie_examples;
   j["stats"] = counts.to_json();
   j["stats"]["state_bits_per_ray"] = bits.to_json();
   j["seconds"] = seconds;
@@ -194,6 +196,37 @@ bool on_triangle(const Scene& scene, uint32_t prim, const Ray& r, float t, doubl
   return dist <= rel * edge;
 }
 
+// The ray against triangle `prim` in double precision (Moller-Trumbore):
+// true when it hits with barycentrics inside by at least -1e-9 and t >= 0;
+// *t_out gets that t. For telling two surfaces at one distance apart from a
+// wrong hit, where a float t is too coarse to place the point on a tiny
+// triangle seen at a grazing angle.
+bool hits_in_double(const Scene& scene, uint32_t prim, const Ray& r, double* t_out) {
+  auto d3 = [](Vec3 v) { return std::array<double, 3>{v.x, v.y, v.z}; };
+  const auto a = d3(scene.vertex(prim, 0)), b = d3(scene.vertex(prim, 1)), c = d3(scene.vertex(prim, 2));
+  const std::array<double, 3> o{r.org[0], r.org[1], r.org[2]}, d{r.dir[0], r.dir[1], r.dir[2]};
+  auto sub = [](const std::array<double, 3>& x, const std::array<double, 3>& y) {
+    return std::array<double, 3>{x[0] - y[0], x[1] - y[1], x[2] - y[2]};
+  };
+  auto cross = [](const std::array<double, 3>& x, const std::array<double, 3>& y) {
+    return std::array<double, 3>{x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]};
+  };
+  auto dotd = [](const std::array<double, 3>& x, const std::array<double, 3>& y) {
+    return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+  };
+  const auto e1 = sub(b, a), e2 = sub(c, a), p = cross(d, e2);
+  const double det = dotd(e1, p);
+  if (det == 0) return false;
+  const auto s = sub(o, a);
+  const double u = dotd(s, p) / det;
+  const auto q = cross(s, e1);
+  const double v = dotd(d, q) / det, t = dotd(e2, q) / det;
+  const double eps = -1e-9;
+  if (u < eps || v < eps || 1 - u - v < eps || t < 0) return false;
+  *t_out = t;
+  return true;
+}
+
 }  // namespace
 
 CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayBatch& batch,
@@ -205,8 +238,8 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   struct Part {
     CountingHooks hooks;
-    uint64_t mismatches = 0, reference_misses = 0;
-    std::vector<std::string> examples, reference_examples;
+    uint64_t mismatches = 0, reference_misses = 0, ties = 0;
+    std::vector<std::string> examples, reference_examples, tie_examples;
   };
   std::vector<Part> parts(threads);
   const auto t0 = std::chrono::steady_clock::now();
@@ -229,18 +262,44 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
       } else if (h.hit()) {
         if (!t_close(h.t, rf.t))
           why = fmt::format("t {} (prim {}) but Embree t {} (prim {})", h.t, h.prim, rf.t, rf.prim);
-        else if (h.prim != rf.prim && !on_triangle(scene, rf.prim, batch.rays[i], h.t))
-          why = fmt::format("prim {} but Embree prim {} (t {})", h.prim, rf.prim, rf.t);
+        else if (h.prim != rf.prim && !on_triangle(scene, rf.prim, batch.rays[i], h.t)) {
+          double t_ours = 0, t_embree = 0;
+          if (hits_in_double(scene, h.prim, batch.rays[i], &t_ours) &&
+              hits_in_double(scene, rf.prim, batch.rays[i], &t_embree) &&
+              std::fabs(t_ours - t_embree) <= kCheckTolerance * std::max(1.0, std::fabs(t_embree)) &&
+              std::fabs(t_ours - double(h.t)) <= kCheckTolerance * std::max(1.0, t_ours)) {
+            ++part.ties;
+            if (part.tie_examples.size() < 5)
+              part.tie_examples.push_back(fmt::format(
+                  "ray {}: prim {} (t {}) and Embree's prim {} (t {}): in double both are hit, at t {:.9g} and {:.9g}",
+                  i, h.prim, h.t, rf.prim, rf.t, t_ours, t_embree));
+          } else {
+            why = fmt::format("prim {} but Embree prim {} (t {})", h.prim, rf.prim, rf.t);
+          }
+        }
       }
       // A closer hit than Embree's (or one where Embree has none) that exact
       // arithmetic confirms: the hit point lies on our triangle, in double,
       // within 1e-6 of its longest edge. Embree let the ray through at an
       // edge; counted apart, with the ray, never silently.
-      if (!why.empty() && !shadow && h.hit() && (rf.prim == kNoHit || h.t < rf.t) &&
-          on_triangle(scene, h.prim, batch.rays[i], h.t, 1e-6)) {
+      // Likewise when Embree names a triangle the ray misses in double
+      // while ours is hit in double at our t (Embree's test let an edge of
+      // the neighbour through).
+      double t_d = 0, t_ref = 0;
+      const bool ours_in_double = !why.empty() && !shadow && h.hit() &&
+                                  hits_in_double(scene, h.prim, batch.rays[i], &t_d) &&
+                                  std::fabs(t_d - double(h.t)) <= kCheckTolerance * std::max(1.0, t_d);
+      const bool embree_not_hit = rf.prim != kNoHit && !hits_in_double(scene, rf.prim, batch.rays[i], &t_ref);
+      if (!why.empty() && !shadow && h.hit() &&
+          (((rf.prim == kNoHit || h.t < rf.t) && on_triangle(scene, h.prim, batch.rays[i], h.t, 1e-6)) ||
+           (ours_in_double && embree_not_hit && t_close(h.t, rf.t)))) {
         ++part.reference_misses;
         if (part.reference_examples.size() < 5)
-          part.reference_examples.push_back(fmt::format("ray {}: {} (exact arithmetic confirms ours)", i, why));
+          part.reference_examples.push_back(
+              ours_in_double && embree_not_hit
+                  ? fmt::format("ray {}: {} (in double the ray misses Embree's triangle and hits ours at t {:.9g})", i,
+                                why, t_d)
+                  : fmt::format("ray {}: {} (exact arithmetic confirms ours)", i, why));
         why.clear();
       }
       if (!why.empty()) {
@@ -254,6 +313,9 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
     res.counts.add(part.hooks.c);
     res.mismatches += part.mismatches;
     res.reference_misses += part.reference_misses;
+    res.equal_t_ties += part.ties;
+    for (auto& e : part.tie_examples)
+      if (res.tie_examples.size() < 5) res.tie_examples.push_back(e);
     for (auto& e : part.reference_examples)
       if (res.reference_examples.size() < 5) res.reference_examples.push_back(e);
     for (auto& e : part.examples)

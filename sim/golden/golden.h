@@ -57,6 +57,12 @@ struct CheckResult {
   /// arithmetic confirms our hit: Embree's edge imprecision, not a mismatch.
   uint64_t reference_misses = 0;
   std::vector<std::string> reference_examples;
+  /// Rays where Embree reports another triangle at the same t (within the
+  /// tolerance) whose surface does not hold our hit point, and the ray hits
+  /// both triangles in double precision at t values within the tolerance:
+  /// two surfaces at one distance, either a correct closest hit.
+  uint64_t equal_t_ties = 0;
+  std::vector<std::string> tie_examples;
   TraversalCounts counts;
   StateBits bits;
   double seconds = 0;
