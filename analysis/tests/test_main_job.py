@@ -145,3 +145,58 @@ def test_main_without_binary_fails_clearly(tmp_path, capsys):
 def test_slug():
     assert M.slug(FULL) == "hash-uncle-grand_uncle-postponed"
     assert M.slug("hash[none]") == "hash-none"
+
+
+def test_plan_heatmaps_on_the_cycle_replay_of_hash_only(steps, tmp_path):
+    heat = [s for s in steps if "--heatmap" in s.argv]
+    assert sorted(s.id for s in heat) == sorted(f"replay cycle {r} {FULL}" for r in ("primary", "shadow", "diffuse"))
+    for s in heat:
+        ray = s.meta["ray_type"]
+        assert s.argv[s.argv.index("--heatmap") + 1] == str(tmp_path / "replay" / "heatmaps" / f"{ray}-hash.exr")
+        assert s.out == f"replay/cycle/{ray}-hash-uncle-grand_uncle-postponed.json"  # its JSON as before
+        assert s.products == [{"kind": "heatmap", "path": f"replay/heatmaps/{ray}-hash.exr.f32.json",
+                               "exr": f"replay/heatmaps/{ray}-hash.exr",
+                               "data": f"replay/heatmaps/{ray}-hash.exr.f32", "replay": s.out}]
+    # No extra step: the replay that was there writes the heat map too.
+    assert len(steps) == 2 + 3 * 5 * (3 + 2)
+    assert all(not s.products for s in steps if s not in heat)
+    off = M.plan("ts", "default", 8, 8, ["cycle"], tmp_path, heatmaps=False)
+    assert not any("--heatmap" in s.argv or s.products for s in off)
+    sampled_only = M.plan("ts", "default", 8, 8, ["sampled"], tmp_path)
+    assert not any("--heatmap" in s.argv for s in sampled_only)  # sampled refuses --heatmap
+
+
+def test_supports_heatmap():
+    assert not M.supports_heatmap(HELP_CLI11)
+    with_heat = HELP_CLI11 + "  --heatmap TEXT              write per-pixel cycles, nodes visited and hash lookups\n"
+    assert M.supports_heatmap(with_heat)
+    assert M.parse_models(with_heat) == ["cycle", "functional", "sampled"]
+
+
+WRITE_HEATMAP = ("import pathlib, sys; d = pathlib.Path(sys.argv[1]); d.mkdir(parents=True, exist_ok=True); "
+                 "[(d / n).write_text('x') for n in sys.argv[2:]]; print('{\"model\": \"cycle\"}')")
+
+
+def heat_step(tmp_path, names):
+    hp = M.heatmap_paths("primary")
+    return M.Step("replay cycle primary hash", "replay",
+                  ["python3", "-c", WRITE_HEATMAP, str(tmp_path / M.HEATMAP_DIR), *names],
+                  "replay/cycle/primary-hash.json", meta={"ray_type": "primary", "model": "cycle"},
+                  products=[{"kind": "heatmap", "path": hp["sidecar"], "exr": hp["exr"], "data": hp["data"],
+                             "replay": "replay/cycle/primary-hash.json"}])
+
+
+def test_run_step_checks_the_heatmap_files_and_index_lists_them(tmp_path):
+    all3 = ["primary-hash.exr", "primary-hash.exr.f32", "primary-hash.exr.f32.json"]
+    ok = heat_step(tmp_path / "a", all3)
+    o = M.run_step(ok, tmp_path / "a", 30)
+    assert o.status == "ok", o.message
+    M.write_index(tmp_path / "a", [ok], {ok.id: o}, {}, None, 1.0)
+    files = json.loads((tmp_path / "a" / "index.json").read_text())["files"]
+    assert [f["kind"] for f in files] == ["replay", "heatmap"]
+    assert files[1]["path"] == "replay/heatmaps/primary-hash.exr.f32.json"
+    assert files[1]["exr"] == "replay/heatmaps/primary-hash.exr" and files[1]["ray_type"] == "primary"
+    assert files[1]["command"] == ok.command()
+    # A replay that exits 0 without writing the EXR fails, naming the file.
+    o = M.run_step(heat_step(tmp_path / "b", all3[1:]), tmp_path / "b", 30)
+    assert o.status == "failed" and "replay/heatmaps/primary-hash.exr.f32.json" in o.message

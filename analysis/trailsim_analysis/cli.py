@@ -55,11 +55,15 @@ def _heatmap(argv: list[str]) -> int:
     ap.add_argument("--width", type=int, help="width, when there is no sidecar")
     ap.add_argument("--height", type=int, help="height, when there is no sidecar")
     ap.add_argument("--channels", help="comma list of channel names, when there is no sidecar")
+    ap.add_argument("--log", choices=("off", "on", "auto"), default="off",
+                    help="colour scale: linear (off, the default), logarithmic (on), or logarithmic for the channels "
+                         "whose positive values span more than 100x (auto)")
     a = ap.parse_args(argv)
     from trailsim_analysis import heatmap
     try:
         pngs = heatmap.preview_raw(a.file, a.output, width=a.width, height=a.height,
-                                   channels=a.channels.split(",") if a.channels else None)
+                                   channels=a.channels.split(",") if a.channels else None,
+                                   log={"off": False, "on": True, "auto": "auto"}[a.log])
     except heatmap.HeatmapFormatError as err:
         print(f"heatmap: {err}", file=sys.stderr)
         return 2

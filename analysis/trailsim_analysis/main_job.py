@@ -9,7 +9,11 @@ Steps (each one trailsim command whose --json output is kept):
 * per ray type (primary, shadow, diffuse) and configuration (stack, restart,
   parent, hash with uncle,grand_uncle,postponed, hash with no blocks):
   ``check`` against Embree, ``capture`` into a trace, ``trace-info`` of the
-  trace, and ``replay`` of it in each model ``trailsim replay --help`` lists.
+  trace, and ``replay`` of it in each model ``trailsim replay --help`` lists;
+  the cycle-model replay of the hash method with its default blocks also
+  writes a per-pixel heat map (``--heatmap replay/heatmaps/RAY-hash.exr``:
+  OpenEXR, with the raw ``.exr.f32`` and its ``.exr.f32.json`` sidecar beside
+  it for the report's previews).
 
 Independent steps run in parallel (up to --jobs, default the number of
 cores). A failed step is reported with its command and stderr, the steps that
@@ -51,6 +55,17 @@ CONFIGS: tuple[tuple[str, str | None], ...] = (
 KIND_PRIORITY = {"info": 0, "capture": 1, "replay": 2, "check": 3, "regs": 4, "trace_info": 5}
 EXIT_MISMATCH = 1
 EXIT_FAILED = 2
+#: The replay that writes a heat map per ray type: (model, method, blocks).
+HEATMAP_REPLAY = ("cycle", "hash", S.FULL_BLOCKS)
+HEATMAP_DIR = "replay/heatmaps"
+
+
+def heatmap_paths(ray: str) -> dict[str, str]:
+    """The files `trailsim replay --heatmap` writes for one ray type, relative
+    to the output folder: the OpenEXR (the deliverable), the raw float32 data
+    and its JSON sidecar (what heatmap.py reads for the previews)."""
+    exr = f"{HEATMAP_DIR}/{ray}-hash.exr"
+    return {"exr": exr, "data": exr + ".f32", "sidecar": exr + ".f32.json"}
 
 
 @dataclass
@@ -68,6 +83,10 @@ class Step:
     ok_codes: tuple[int, ...] = (0,)
     #: A failing optional step is noted, not counted as a failure.
     optional: bool = False
+    #: Files the command writes besides its JSON, each an index entry of its
+    #: own ({"kind": ..., "path": ...} relative to the output folder, plus
+    #: anything more to record); the step fails if one is missing after it.
+    products: list[dict] = field(default_factory=list)
 
     def command(self) -> str:
         return shlex.join(self.argv)
@@ -110,11 +129,13 @@ def parse_models(help_text: str) -> list[str]:
 
 def plan(trailsim: str, scene: str, width: int, height: int, models: list[str], out_dir: Path,
          threads: int = 0, ray_types: tuple[str, ...] = S.RAY_TYPES,
-         configs: tuple[tuple[str, str | None], ...] = CONFIGS, with_regs: bool = True) -> list[Step]:
+         configs: tuple[tuple[str, str | None], ...] = CONFIGS, with_regs: bool = True,
+         heatmaps: bool = True) -> list[Step]:
     """The job's steps, in no particular order (deps say what waits for what).
     Paths in the commands are under `out_dir`; `threads` goes to --threads and
     --build-threads of the commands that take them (0: trailsim's default,
-    all cores)."""
+    all cores). `heatmaps`: the replay named by HEATMAP_REPLAY also writes a
+    heat map per ray type (no extra step: one more pass inside that replay)."""
     out_dir = Path(out_dir)
     t = str(threads)
     res = ["--width", str(width), "--height", str(height)]
@@ -145,10 +166,20 @@ def plan(trailsim: str, scene: str, width: int, height: int, models: list[str], 
             steps.append(Step(f"trace-info {ray} {cfg}", "trace_info", [trailsim, "trace-info", str(trace), "--json"],
                               f"trace_info/{name}.json", deps=[cap.id], meta=dict(meta)))
             for model in models:
-                steps.append(Step(f"replay {model} {ray} {cfg}", "replay",
-                                  [trailsim, "replay", str(trace), "--model", model, "--json", "--quiet"],
-                                  f"replay/{model}/{name}.json", deps=[cap.id],
-                                  meta={**meta, "model": model, "setting": "default"}))
+                rep = Step(f"replay {model} {ray} {cfg}", "replay",
+                           [trailsim, "replay", str(trace), "--model", model, "--json", "--quiet"],
+                           f"replay/{model}/{name}.json", deps=[cap.id],
+                           meta={**meta, "model": model, "setting": "default"})
+                if heatmaps and (model, method, S.normalize_blocks(blocks)) == (
+                        HEATMAP_REPLAY[0], HEATMAP_REPLAY[1], S.normalize_blocks(HEATMAP_REPLAY[2])):
+                    hp = heatmap_paths(ray)
+                    rep.argv += ["--heatmap", str(out_dir / hp["exr"])]
+                    # The index lists the sidecar: heatmap.py (and so the
+                    # report) reads the raw data through it; the EXR and the
+                    # data file are named beside it.
+                    rep.products.append({"kind": "heatmap", "path": hp["sidecar"], "exr": hp["exr"],
+                                         "data": hp["data"], "replay": rep.out})
+                steps.append(rep)
     ids = [s.id for s in steps]
     assert len(ids) == len(set(ids)), "step ids must be unique"
     return steps
@@ -192,6 +223,8 @@ def run_step(step: Step, out_dir: Path, timeout: float) -> Outcome:
     stderr goes to logs/ (kept for people, never parsed)."""
     out = out_dir / step.out
     out.parent.mkdir(parents=True, exist_ok=True)
+    for prod in step.products:
+        (out_dir / prod["path"]).parent.mkdir(parents=True, exist_ok=True)
     log = out_dir / "logs" / (slug(step.id) + ".stderr.txt")
     log.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
@@ -215,6 +248,12 @@ def run_step(step: Step, out_dir: Path, timeout: float) -> Outcome:
     except json.JSONDecodeError as err:
         return Outcome(step, bad, dt, p.returncode, f"stdout is not JSON ({err}); stderr:\n{p.stderr[-2000:]}")
     out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    missing = [prod["path"] for prod in step.products
+               if not all((out_dir / prod[k]).is_file() for k in ("path", "exr", "data") if k in prod)]
+    if missing:
+        return Outcome(step, bad, dt, p.returncode,
+                       f"the command succeeded but did not write {', '.join(missing)} (or the files beside it); "
+                       f"stderr:\n{p.stderr[-2000:]}")
     return Outcome(step, "ok", dt, p.returncode)
 
 
@@ -277,10 +316,19 @@ def find_trailsim(given: str | None) -> Path:
     return p
 
 
-def discover_models(trailsim: Path) -> list[str]:
+def replay_help(trailsim: Path) -> str:
     p = subprocess.run([str(trailsim), "replay", "--help"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                        text=True, timeout=60)
-    return parse_models(p.stdout)
+    return p.stdout
+
+
+def discover_models(trailsim: Path) -> list[str]:
+    return parse_models(replay_help(trailsim))
+
+
+def supports_heatmap(help_text: str) -> bool:
+    """Whether `trailsim replay --help` lists --heatmap (older builds do not)."""
+    return re.search(r"(^|[\s,])--heatmap\b", help_text, re.M) is not None
 
 
 def trailsim_version(trailsim: Path) -> str | None:
@@ -300,6 +348,8 @@ def write_index(out_dir: Path, steps: list[Step], outcomes: dict[str, Outcome], 
         if o and o.status == "ok":
             files.append({"kind": s.kind, "path": s.out, "command": s.command(), "seconds": round(o.seconds, 3),
                           **s.meta})
+            for prod in s.products:
+                files.append({**s.meta, "command": s.command(), "seconds": round(o.seconds, 3), **prod})
     failures = [{"step": o.step.id, "kind": o.step.kind, "command": o.step.command(), "rc": o.rc,
                  "message": o.message[-3000:]} for o in outcomes.values() if o.status == "failed"]
     skipped = [{"step": o.step.id, "message": o.message} for o in outcomes.values() if o.status == "skipped"]
@@ -327,6 +377,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--models", help="comma list of replay models (default: all that trailsim replay --help lists)")
     ap.add_argument("--trailsim", help="trailsim binary (default: $TRAILSIM_BUILD_DIR/bin/trailsim or build/bin/trailsim)")
     ap.add_argument("--keep-traces", action="store_true", help="keep the trace files (deleted after replay otherwise)")
+    ap.add_argument("--no-heatmaps", action="store_true",
+                    help="do not write the per-pixel heat maps (replay/heatmaps/RAY-hash.exr, from the cycle-model "
+                         "replay of the hash method)")
     ap.add_argument("--step-timeout", type=float, default=600.0, help="seconds one command may take (default 600)")
     ap.add_argument("--whatifs", metavar="DIR",
                     help="link the report to the what-if report in DIR (made by scripts/whatifs.sh --out DIR, "
@@ -352,17 +405,29 @@ def main(argv: list[str] | None = None) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "traces").mkdir(exist_ok=True)
 
+    help_text = replay_help(trailsim)
     if a.models:
         models = [m.strip() for m in a.models.split(",") if m.strip()]
     else:
-        models = discover_models(trailsim)
+        models = parse_models(help_text)
         if not models:
             print(f"main-job: '{trailsim} replay --help' lists no --model choices; replaying with 'cycle'",
                   file=sys.stderr)
             models = ["cycle"]
     cores = os.cpu_count() or 1
     threads = a.threads if a.threads is not None else max(1, cores // a.jobs)
-    steps = plan(str(trailsim), a.scene, a.width, a.height, models, out_dir, threads=threads)
+    # Heat maps come from the cycle-model replay; say why when there are none.
+    heatmap_note = None
+    if a.no_heatmaps:
+        heatmap_note = "not asked for (--no-heatmaps)"
+    elif not supports_heatmap(help_text):
+        heatmap_note = f"'{trailsim} replay --help' lists no --heatmap (a trailsim built before heat maps)"
+    elif HEATMAP_REPLAY[0] not in models:
+        heatmap_note = f"the {HEATMAP_REPLAY[0]} model, whose replay writes them, is not among the models run"
+    if heatmap_note:
+        print(f"main-job: no heat maps: {heatmap_note}", file=sys.stderr)
+    steps = plan(str(trailsim), a.scene, a.width, a.height, models, out_dir, threads=threads,
+                 heatmaps=heatmap_note is None)
     progress = Progress(len(steps))
     progress.line(f"main job: scene {a.scene}, {a.width}x{a.height}, models {', '.join(models)}, "
                   f"{len(steps)} steps, {a.jobs} at once, {threads} thread(s) each -> {out_dir}")
@@ -371,7 +436,8 @@ def main(argv: list[str] | None = None) -> int:
     if not a.keep_traces:
         shutil.rmtree(out_dir / "traces", ignore_errors=True)
     settings = {"scene": a.scene, "width": a.width, "height": a.height, "models": models, "jobs": a.jobs,
-                "threads": threads, "trailsim": str(trailsim), "traces_kept": bool(a.keep_traces)}
+                "threads": threads, "trailsim": str(trailsim), "traces_kept": bool(a.keep_traces),
+                "heatmaps": heatmap_note or f"{HEATMAP_DIR}/RAY-hash.exr"}
     if a.whatifs:
         settings["whatifs"] = str(Path(a.whatifs).resolve())
     write_index(out_dir, steps, outcomes, settings, trailsim_version(trailsim), time.monotonic() - t0)

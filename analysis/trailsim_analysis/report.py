@@ -14,6 +14,7 @@ import base64
 import datetime as _dt
 import html
 import json
+import os
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -38,6 +39,8 @@ img{max-width:100%;border:1px solid #eee;margin:.4em 0}
 pre{background:#f7f7f7;padding:.6em;overflow:auto;max-height:30em;font-size:.8em}
 details{margin:.2em 0} summary{cursor:pointer}
 .na{color:#888;font-style:italic}
+.hm{display:flex;flex-wrap:wrap;gap:.6em} .hm figure{margin:0;flex:1 1 30%;min-width:18em}
+.hm figcaption{font-size:.85em;color:#555}
 """
 
 
@@ -221,19 +224,122 @@ def checks_table(checks: list[dict]) -> str:
                    f'<a href="{esc(c["path"])}">{esc(c["path"])}</a>'] for c in checks), left=3)
 
 
+#: What each channel of trailsim's heat map holds, per pixel (summed over the
+#: pixel's rays), and the replay statistic that the sum over all pixels equals.
+HEATMAP_CHANNELS = {
+    "cycles": ("cycles from the ray's load into a unit slot to its retire (its latency, with the other rays in "
+               "flight competing for the units and memory), summed over the pixel's rays; in the functional model "
+               "the ray's operations in series instead",
+               "ray_latency.mean × rays"),
+    "nodes": ("BVH nodes the ray visited (inner nodes whose boxes were tested, and leaves), summed over the pixel's "
+              "rays", "traversal.node_visits"),
+    "hash_lookups": ("backtracks that needed a hash lookup (a D read, then a T read): those that the postponed-node "
+                     "register and the uncle and grand-uncle links did not avoid, summed over the pixel's rays",
+                     "lookups.hash"),
+}
+
+
+def _replay_total(replay: Any, channel: str) -> float | None:
+    if not isinstance(replay, dict):
+        return None
+    if channel == "cycles":
+        mean, rays = S.number(S.get(replay, "ray_latency", "mean")), S.number(replay.get("rays"))
+        return mean * rays if mean is not None and rays is not None else None
+    if channel == "nodes":
+        return S.number(S.get(replay, "traversal", "node_visits"))
+    if channel == "hash_lookups":
+        return S.number(S.get(replay, "lookups", "hash"))
+    return None
+
+
+def _link(root: Path, rel: Any, text: str | None = None) -> str:
+    if not rel:
+        return '<span class="na">n/a</span>'
+    label = esc(text or Path(str(rel)).name)
+    if not (root / str(rel)).is_file():
+        return f'{label} <span class="na">(missing)</span>'
+    return f'<a href="{esc(rel)}">{label}</a>'
+
+
 def heatmap_section(ds: S.Dataset, charts_dir: Path) -> str:
+    """Per heat map of the index (kind "heatmap", path: the raw data's JSON
+    sidecar or the data file), one preview per channel with its colour bar
+    (log scale where the values span more than heatmap.LOG_SPAN), links to
+    the EXR, the raw data and the replay it came from, and per channel the
+    range and the sum over the pixels beside the replay's total."""
     files = [f for f in (ds.index.get("files") or []) if isinstance(f, dict) and f.get("kind") == "heatmap"]
     if not files:
-        return '<p class="na">No heat maps in this run.</p>'
-    out = []
+        note = (ds.index.get("settings") or {}).get("heatmaps")
+        why = f" ({esc(note)})" if isinstance(note, str) and note and not note.endswith(".exr") else ""
+        return f'<p class="na">No heat maps in this run{why}.</p>'
+    files.sort(key=lambda f: (S.ray_sort_key(str(f.get("ray_type", ""))), str(f.get("config", "")),
+                              str(f.get("model", "")), str(f.get("path", ""))))
+    out = [
+        "<p>Per-pixel heat maps of one replay per ray type, each pixel summed over the pixel's rays (the main "
+        "job traces one primary ray per pixel; shadow and diffuse rays start where it hit, so the pixels whose "
+        "primary ray missed the scene have none and hold 0). trailsim writes each as a multi-channel float "
+        "OpenEXR file (<b>the data</b>: open it in any EXR viewer or image library) with a raw float32 copy and "
+        "a JSON sidecar beside it; the images below are previews drawn from the raw copy, one per channel, each "
+        "with its colour bar. The colour scale is linear unless the non-zero values of a channel span more than "
+        f"{H.LOG_SPAN:.0f}× (then logarithmic, and pixels of 0 are grey).</p>",
+        table(["channel", "what a pixel holds", "sum over the pixels equals"],
+              ([f"<code>{esc(k)}</code>", esc(v[0]), f"<code>{esc(v[1])}</code> of the replay"]
+               for k, v in HEATMAP_CHANNELS.items())),
+    ]
     for f in files:
         p = ds.root / f["path"]
+        ray = f.get("ray_type") or "?"
+        model = f.get("model") or "?"
+        config = f.get("config")
+        label = f"{ray} rays, {S.config_label(config) if config else '?'}, {model} model"
+        out.append(f"<h3>{esc(label)}</h3>")
         try:
-            pngs = H.preview_raw(p, charts_dir / "heatmaps")
-        except (H.HeatmapFormatError, OSError, KeyError) as err:
+            data_path, side = H.sidecar_path(p)
+            meta = S.read_json(side)
+        except (OSError, ValueError, H.HeatmapFormatError):
+            data_path, meta = None, {}
+        meta = meta if isinstance(meta, dict) else {}
+        exr = f.get("exr") or (os.path.relpath(p.parent / meta["exr"], ds.root)
+                               if isinstance(meta.get("exr"), str) else None)
+        data_rel = f.get("data") or (os.path.relpath(data_path, ds.root) if data_path else None)
+        links = [f"EXR: {_link(ds.root, exr)}", f"raw: {_link(ds.root, data_rel)}",
+                 f"sidecar: {_link(ds.root, f['path'])}"]
+        replay = None
+        if f.get("replay"):
+            links.append(f"replay: {_link(ds.root, f['replay'])}")
+            try:
+                replay = S.read_json(ds.root / f["replay"])
+            except (OSError, ValueError):
+                replay = None
+        if meta.get("width") and meta.get("height"):
+            links.append(f"{esc(meta['width'])}×{esc(meta['height'])} pixels")
+        out.append(f'<p>{" · ".join(links)}</p>')
+        try:
+            chans = H.preview_channels(p, charts_dir / "heatmaps", log="auto", title=label)
+        except (H.HeatmapFormatError, OSError, KeyError, ValueError) as err:
             out.append(f'<p class="na">{esc(f["path"])}: {esc(err)}</p>')
             continue
-        out.extend(img_tag(png, png.name) for png in pngs)
+        rows = []
+        for c in chans:
+            total = _replay_total(replay, c["channel"])
+            agree = ""
+            if total is not None and c["sum"] is not None:
+                agree = " ✓" if abs(total - c["sum"]) <= 1e-6 * max(1.0, abs(total)) + 0.5 else " ✗"
+            rows.append([f"<code>{esc(c['channel'])}</code>", esc(c["units"] or ""),
+                         "log" if c["log"] else "linear", fmt_num(c["min"], 2), fmt_num(c["mean"], 2),
+                         fmt_num(c["max"], 2), fmt_num(c["sum"]), fmt_num(total) + agree if total is not None
+                         else '<span class="na">n/a</span>'])
+        out.append(table(["channel", "unit", "scale", "min", "mean", "max", "sum over pixels",
+                          "replay total (✓ equal)"], rows, left=3))
+        figs = []
+        for c in chans:
+            name, scale = c["channel"], "log" if c["log"] else "linear"
+            png = c["png"]
+            link = (f' · <a href="{esc(png.relative_to(ds.root).as_posix())}">{esc(png.name)}</a>'
+                    if png.is_relative_to(ds.root) else "")
+            figs.append(f"<figure>{img_tag(png, label + ': ' + name)}<figcaption><code>{esc(name)}</code> "
+                        f"({scale} scale){link}</figcaption></figure>")
+        out.append('<div class="hm">' + "".join(figs) + "</div>")
     return "\n".join(out)
 
 
@@ -254,7 +360,6 @@ def whatifs_section(report_dir: Path, whatifs: str | Path) -> str:
     """A link to the what-if report (whatifs.py) in folder `whatifs` (or the
     HTML file itself), with each what-if's reading; a note when there is
     none there."""
-    import os
 
     from trailsim_analysis.sweep_tasks import read_json
 

@@ -21,13 +21,16 @@ from pathlib import Path
 from trailsim_analysis import charts
 from trailsim_analysis.main_job import find_trailsim
 
-# (setting name, extra replay arguments) of the sampled model.
+# (setting name, extra replay arguments) of the sampled model: its default
+# unit, warm-up and cache warming (trailsim replay --help), more and more units.
 SAMPLED_SETTINGS = [
-    ("units=8", ["--units", "8", "--unit-rays", "256", "--warmup-rays", "128"]),
-    ("units=32", ["--units", "32", "--unit-rays", "256", "--warmup-rays", "128"]),
-    ("units=128", ["--units", "128", "--unit-rays", "256", "--warmup-rays", "128"]),
-    ("target=5%", ["--target-error", "0.05", "--units", "8", "--unit-rays", "256", "--warmup-rays", "128"]),
-    ("target=1%", ["--target-error", "0.01", "--units", "8", "--unit-rays", "256", "--warmup-rays", "128"]),
+    ("units=8", ["--units", "8"]),
+    ("units=32", ["--units", "32"]),
+    ("units=128", ["--units", "128"]),
+    ("units=512", ["--units", "512"]),
+    ("target=5%", ["--target-error", "0.05", "--units", "8"]),
+    ("target=2%", ["--target-error", "0.02", "--units", "8"]),
+    ("target=1%", ["--target-error", "0.01", "--units", "8"]),
 ]
 
 
