@@ -690,6 +690,7 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
     void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
   };
   thread_local std::unique_ptr<ZSTD_DCtx, Deleter> dctx(ZSTD_createDCtx());
+  if (!dctx) throw UserError(fmt::format("{}: cannot make a zstd decompression context (out of memory?)", where));
   ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
   ZSTD_inBuffer in{z, comp, 0};
   uint64_t got = 0;

@@ -109,6 +109,13 @@ void register_width_cases(std::vector<AtlasOutcome>& out) {
           src.rewind();
           const nlohmann::json j = make_model(model)->run(src, h, cfg);
           if (std::string(model) == "sampled") {
+            const double cpr = j.at("cycles_per_ray").get<double>();
+            if (j.at("rays").get<uint64_t>() != src.size() || !std::isfinite(cpr) || cpr <= 0) {
+              out.push_back({kase, subject, "wrong",
+                             fmt::format("{} cycles/ray over {} rays; the trace holds {}", cpr, j.at("rays").dump(),
+                                         src.size())});
+              continue;
+            }
             out.push_back({kase, subject, "correct",
                            fmt::format("{:.1f} cycles/ray, {} of {} rays in detail", j.at("cycles_per_ray").get<double>(),
                                        j.at("rays_detailed").get<uint64_t>(), j.at("rays").get<uint64_t>())});
@@ -182,11 +189,12 @@ void sampled_tail_cases(std::vector<AtlasOutcome>& out) {
 }  // namespace
 
 void register_model_atlas_cases() {
-  static bool done = false;
-  if (done) return;
-  done = true;
-  register_atlas_case("unit models: 32-bit registers", register_width_cases);
-  register_atlas_case("unit models: sampled interval on heavy tails", sampled_tail_cases);
+  static const bool once = [] {
+    register_atlas_case("unit models: 32-bit registers", register_width_cases);
+    register_atlas_case("unit models: sampled interval on heavy tails", sampled_tail_cases);
+    return true;
+  }();
+  (void)once;
 }
 
 }  // namespace ts::rtl

@@ -216,7 +216,18 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
     } else {
       uint64_t lat = 0;
       for (uint64_t i = b; i < e; ++i) lat += timings[i - wb].retire - timings[i - wb].dispatch;
-      y = double(lat) / double(slots);
+      // Rays in flight, on average, while the unit's rays were loaded: the
+      // slot count when the table stays full, fewer when loading is the
+      // limit (short rays, more slots than rays to fill them).
+      const uint64_t w0 = timings[b - wb].dispatch, w1 = timings[e - wb].dispatch;
+      double occupancy = double(slots);
+      if (w1 > w0) {
+        uint64_t busy = 0;
+        for (const RayTiming& r : timings)
+          if (r.dispatch < w1 && r.retire > w0) busy += std::min(r.retire, w1) - std::max(r.dispatch, w0);
+        occupancy = std::max(1.0, double(busy) / double(w1 - w0));
+      }
+      y = double(lat) / occupancy;
     }
     const uint64_t events = store->events_in(b, e);
     return {y, double(events)};

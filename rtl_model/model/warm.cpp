@@ -42,16 +42,4 @@ void warm_ray(MemorySystem& memory, const AddressMap& am, bool sram, std::span<c
   }
 }
 
-uint64_t warm_caches(MemorySystem& memory, const AddressMap& am, const Config& cfg, RaySource& rays) {
-  const bool sram = cfg.choice(P::hash_placement) == "sram";
-  RayRecord rec;
-  std::vector<Event> ev;
-  uint64_t walked = 0;
-  while (rays.next(rec, ev)) {
-    warm_ray(memory, am, sram, {ev.data(), rec.event_count});
-    walked += rec.event_count;
-  }
-  return walked;
-}
-
 }  // namespace ts::rtl

@@ -9,18 +9,16 @@
 
 #include "rtl_model/config/config.h"
 #include "rtl_model/memory/impl/memory_system.h"
-#include "rtl_model/source/ray_source.h"
+#include "traces/event.h"
 #include "rtl_model/unit/address_map.h"
 
 namespace ts::rtl {
 
-/// Touches the lines every ray of `rays` reads: nodes, leaf records,
+/// Touches the lines one ray's events read: nodes, leaf records,
 /// triangles, parent links (parent method), D and T (unless the hash tables
-/// are on chip), as node fetch, tri fetch, backtrack and hash units request
-/// them. Stack spills are left out: their addresses belong to the slot a ray
-/// runs in, which only the detailed run knows. Returns the events walked.
-uint64_t warm_caches(MemorySystem& memory, const AddressMap& am, const Config& cfg, RaySource& rays);
-/// The same for one ray's events; `sram`: the hash tables are on chip.
+/// are on chip: `sram`), as node fetch, tri fetch, backtrack and hash units
+/// request them. Stack spills are left out: their addresses belong to the
+/// slot a ray runs in, which only the detailed run knows.
 void warm_ray(MemorySystem& memory, const AddressMap& am, bool sram, std::span<const Event> events);
 
 }  // namespace ts::rtl

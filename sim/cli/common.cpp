@@ -143,11 +143,24 @@ nlohmann::json describe(const Prepared& p) {
   return j;
 }
 
-void write_file_atomic(const std::string& path, const std::string& text) {
+std::string temp_path_for(const std::string& path) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  const fs::path tmp = dir / fmt::format(".{}.tmp{}", target.filename().string(), ::getpid());
+  return (dir / fmt::format(".{}.tmp{}", target.filename().string(), ::getpid())).string();
+}
+
+void commit_temp(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw UserError(fmt::format("{}: cannot rename the finished file into place: {}", path, ec.message()));
+  }
+}
+
+void write_file_atomic(const std::string& path, std::string_view text) {
+  const std::string tmp = temp_path_for(path);
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) throw UserError(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
   const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
@@ -156,12 +169,7 @@ void write_file_atomic(const std::string& path, const std::string& text) {
     std::remove(tmp.c_str());
     throw UserError(fmt::format("{}: write failed (disk full?)", path));
   }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw UserError(fmt::format("{}: cannot rename the finished file into place: {}", path, ec.message()));
-  }
+  commit_temp(tmp, path);
 }
 
 }  // namespace ts

@@ -6,6 +6,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "bvh/bvh.h"
 #include "core/traverse.h"
@@ -56,7 +57,13 @@ nlohmann::json describe(const Prepared& p);
 
 /// Writes `text` to `path` atomically: a temporary file in the same folder,
 /// then rename. Throws UserError naming the path on failure.
-void write_file_atomic(const std::string& path, const std::string& text);
+void write_file_atomic(const std::string& path, std::string_view text);
+/// The temporary name write_file_atomic writes to (beside `path`), and the
+/// rename that puts a finished temporary file in place (removing it and
+/// throwing UserError when that fails): for writers that make the file
+/// themselves (OpenEXR).
+std::string temp_path_for(const std::string& path);
+void commit_temp(const std::string& tmp, const std::string& path);
 
 /// Prints a line on stderr, prefixed "trailsim: ".
 void progress_line(const std::string& s);

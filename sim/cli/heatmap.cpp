@@ -1,7 +1,6 @@
 #include "cli/heatmap.h"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -25,27 +24,13 @@ void HeatMap::add(uint32_t pixel, std::size_t c, double v) {
   data[std::size_t(pixel) * channels.size() + c] += static_cast<float>(v);
 }
 
-namespace {
-
-std::string temp_name(const std::string& path) { return fmt::format("{}.tmp.{}", path, ::getpid()); }
-
-void commit(const std::string& tmp, const std::string& path) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw UserError(fmt::format("{}: cannot write: {}", path, ec.message()));
-  }
-}
-
-}  // namespace
 
 std::vector<std::string> write_heatmap(const HeatMap& m, const std::string& path) {
   if (m.width == 0 || m.height == 0) throw UserError(fmt::format("{}: the trace has no image size for a heat map", path));
   const std::size_t nc = m.channels.size();
   // OpenEXR: one float plane per channel (the frame buffer reads them with a
   // stride out of the interleaved array).
-  const std::string tmp = temp_name(path);
+  const std::string tmp = temp_path_for(path);
   try {
     Imf::Header header(static_cast<int>(m.width), static_cast<int>(m.height));
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -67,22 +52,11 @@ std::vector<std::string> write_heatmap(const HeatMap& m, const std::string& path
     std::filesystem::remove(tmp, ec);
     throw UserError(fmt::format("{}: cannot write the OpenEXR heat map: {}", path, e.what()));
   }
-  commit(tmp, path);
+  commit_temp(tmp, path);
 
   // The raw copy and its sidecar (analysis/trailsim_analysis/heatmap.py).
   const std::string raw = path + ".f32", side = raw + ".json";
-  {
-    const std::string t = temp_name(raw);
-    std::ofstream o(t, std::ios::binary);
-    o.write(reinterpret_cast<const char*>(m.data.data()), static_cast<std::streamsize>(m.data.size() * sizeof(float)));
-    o.close();
-    if (!o) {
-      std::error_code ec;
-      std::filesystem::remove(t, ec);
-      throw UserError(fmt::format("{}: cannot write", raw));
-    }
-    commit(t, raw);
-  }
+  write_file_atomic(raw, std::string_view(reinterpret_cast<const char*>(m.data.data()), m.data.size() * sizeof(float)));
   nlohmann::json units = nlohmann::json::object();
   for (std::size_t c = 0; c < nc; ++c) units[m.channels[c]] = m.units[c];
   const nlohmann::json j{{"width", m.width},

@@ -266,6 +266,9 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
           double t_ours = 0, t_embree = 0;
           if (hits_in_double(scene, h.prim, batch.rays[i], &t_ours) &&
               hits_in_double(scene, rf.prim, batch.rays[i], &t_embree) &&
+              // Ours not farther than Embree's (a few float ulps): a closer
+              // surface we skipped would be a traversal bug, never a tie.
+              t_ours <= t_embree + 1e-6 * std::max(1.0, std::fabs(t_embree)) &&
               std::fabs(t_ours - t_embree) <= kCheckTolerance * std::max(1.0, std::fabs(t_embree)) &&
               std::fabs(t_ours - double(h.t)) <= kCheckTolerance * std::max(1.0, t_ours)) {
             ++part.ties;
@@ -285,12 +288,15 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
       // Likewise when Embree names a triangle the ray misses in double
       // while ours is hit in double at our t (Embree's test let an edge of
       // the neighbour through).
+      // Only for a finished traversal: a status error is ours, whatever
+      // Embree did.
+      const bool judge = !why.empty() && !shadow && h.hit() && h.status == kStatusOk;
       double t_d = 0, t_ref = 0;
-      const bool ours_in_double = !why.empty() && !shadow && h.hit() &&
-                                  hits_in_double(scene, h.prim, batch.rays[i], &t_d) &&
+      const bool ours_in_double = judge && hits_in_double(scene, h.prim, batch.rays[i], &t_d) &&
                                   std::fabs(t_d - double(h.t)) <= kCheckTolerance * std::max(1.0, t_d);
-      const bool embree_not_hit = rf.prim != kNoHit && !hits_in_double(scene, rf.prim, batch.rays[i], &t_ref);
-      if (!why.empty() && !shadow && h.hit() &&
+      const bool embree_not_hit =
+          ours_in_double && rf.prim != kNoHit && !hits_in_double(scene, rf.prim, batch.rays[i], &t_ref);
+      if (judge &&
           (((rf.prim == kNoHit || h.t < rf.t) && on_triangle(scene, h.prim, batch.rays[i], h.t, 1e-6)) ||
            (ours_in_double && embree_not_hit && t_close(h.t, rf.t)))) {
         ++part.reference_misses;

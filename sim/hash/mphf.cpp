@@ -113,7 +113,7 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
     // Buckets of one size are read in index order, a stride the hardware
     // prefetcher misses: fetch the records a few buckets ahead.
     if (oi + 8 < d_size) {
-      const KeyRec* ahead = &sorted[start[order[oi + 8]]];
+      const KeyRec* ahead = sorted.data() + start[order[oi + 8]];
       __builtin_prefetch(ahead);
       __builtin_prefetch(ahead + 4);
     }
