@@ -73,22 +73,20 @@ const char* stall_name(Stall s);
 class Activity {
  public:
   /// From cycle `now` on the unit holds work (`occupied`) and, when `stall`
-  /// is not None, cannot advance it for that reason.
+  /// is not None, cannot advance it for that reason. Setting the state the
+  /// unit is already in changes nothing (the interval goes on), so the
+  /// counters are only touched when the state changes.
   void set(uint64_t now, bool occupied, Stall stall) {
-    const uint64_t d = now - since_;
-    if (occupied_) busy_ += d;
-    stall_[static_cast<int>(stall_now_)] += d;
-    since_ = now;
-    occupied_ = occupied;
-    stall_now_ = stall;
+    const uint8_t st = state_of(occupied, stall);
+    if (st != state_) change(now, st);
   }
   /// set(now, ...) and then, from now + 1 on, the state the unit will be in
   /// unless something happens (equal states: one interval).
   void set_now_and_next(uint64_t now, bool occupied, Stall stall, bool next_occupied, Stall next_stall) {
     set(now, occupied, stall);
-    if (next_occupied != occupied || next_stall != stall) set(now + 1, next_occupied, next_stall);
+    set(now + 1, next_occupied, next_stall);
   }
-  void finish(uint64_t end) { set(end, false, Stall::None); }
+  void finish(uint64_t end) { change(end, state_of(false, Stall::None)); }
   /// Cycles in which the unit held at least one operation.
   uint64_t busy() const { return busy_; }
   /// Cycles in which it could not advance for `s`.
@@ -100,10 +98,21 @@ class Activity {
   }
 
  private:
+  // The state as one byte: occupied in bit 0, the stall above it.
+  static uint8_t state_of(bool occupied, Stall stall) {
+    return static_cast<uint8_t>((static_cast<unsigned>(stall) << 1) | (occupied ? 1u : 0u));
+  }
+  // Closes the interval of the state held since since_ at `now`.
+  void change(uint64_t now, uint8_t st) {
+    const uint64_t d = now - since_;
+    busy_ += (state_ & 1u) ? d : 0;
+    stall_[state_ >> 1] += d;
+    since_ = now;
+    state_ = st;
+  }
   uint64_t since_ = 0, busy_ = 0;
   uint64_t stall_[kStallCount] = {};
-  bool occupied_ = false;
-  Stall stall_now_ = Stall::None;
+  uint8_t state_ = 0;  ///< state_of(false, Stall::None)
 };
 
 /// Adds busy, stall and issue counts of a unit to `stats` under units.<name>.

@@ -31,6 +31,7 @@ class Pipeline {
   /// The oldest operation is done in cycle `now`.
   bool head_done(uint64_t now) const { return !ops_.empty() && ops_.front().done <= now; }
   const T& head() const { return ops_.front().v; }
+  /// The cycle the oldest operation is done; kNever when empty.
   uint64_t head_done_cycle() const { return ops_.empty() ? kNever : ops_.front().done; }
   T retire() { return ops_.pop().v; }
   /// The first cycle an issue can happen, given room.

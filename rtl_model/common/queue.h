@@ -103,46 +103,43 @@ class Queue {
 };
 
 /// An unbounded-by-construction FIFO (its users hold at most one entry per
-/// ray slot): a ring that grows only while warming up.
+/// ray slot): a ring of a power-of-two size that grows only while warming up.
 template <class T>
 class Fifo {
  public:
   void reserve(uint32_t n) {
-    if (n > buf_.size()) grow(n);
+    if (n > cap_) grow(n);
   }
   bool empty() const { return size_ == 0; }
   uint32_t size() const { return size_; }
   void push(const T& v) {
-    if (size_ == buf_.size()) grow(buf_.empty() ? 8 : static_cast<uint32_t>(buf_.size() * 2));
-    std::size_t i = head_ + size_;
-    if (i >= buf_.size()) i -= buf_.size();
-    buf_[i] = v;
+    if (size_ == cap_) grow(cap_ * 2);
+    buf_[(head_ + size_) & mask_] = v;
     ++size_;
   }
   const T& front() const { return buf_[head_]; }
   T& front() { return buf_[head_]; }
-  const T& at(uint32_t i) const {
-    std::size_t j = head_ + i;
-    if (j >= buf_.size()) j -= buf_.size();
-    return buf_[j];
-  }
+  const T& at(uint32_t i) const { return buf_[(head_ + i) & mask_]; }
   T pop() {
     T v = buf_[head_];
-    if (++head_ == buf_.size()) head_ = 0;
+    head_ = (head_ + 1) & mask_;
     --size_;
     return v;
   }
 
  private:
   void grow(uint32_t n) {
-    std::vector<T> nb(n);
+    uint32_t c = 8;
+    while (c < n) c *= 2;
+    std::vector<T> nb(c);
     for (uint32_t i = 0; i < size_; ++i) nb[i] = at(i);
     buf_.swap(nb);
+    cap_ = c;
+    mask_ = c - 1;
     head_ = 0;
   }
   std::vector<T> buf_;
-  std::size_t head_ = 0;
-  uint32_t size_ = 0;
+  uint32_t head_ = 0, size_ = 0, cap_ = 0, mask_ = 0;
 };
 
 /// Work that completes at a known cycle, taken out in order of that cycle
@@ -242,6 +239,7 @@ class TimingWheel {
       pool_.push_back(Node{v, kNone});
     }
     ++size_;
+    if (ready < top_) top_ = ready;
     if (ready - now >= kBuckets) {
       far_.push(ready, idx);
       return;
@@ -260,21 +258,26 @@ class TimingWheel {
     if (ready < wheel_min_) wheel_min_ = ready;
   }
   /// Cycle of the earliest entry; max when empty.
-  uint64_t top_ready() const { return std::min(wheel_min_, far_.top_ready()); }
+  uint64_t top_ready() const { return top_; }
   /// Takes out the earliest entry (an entry that waited beyond the wheel
   /// first: it arrived before any wheel entry of the same cycle).
   T pop() {
     --size_;
-    if (!far_.empty() && far_.top_ready() <= wheel_min_) return release(far_.pop());
-    const uint32_t b = static_cast<uint32_t>(wheel_min_) & (kBuckets - 1);
-    Bucket& k = buckets_[b];
-    const uint32_t idx = k.head;
-    k.head = pool_[idx].next;
-    if (k.head == kNone) {
-      k.tail = kNone;
-      bits_[b >> 6] &= ~(1ull << (b & 63));
-      wheel_min_ = next_from(b);
+    uint32_t idx;
+    if (!far_.empty() && far_.top_ready() <= wheel_min_) {
+      idx = far_.pop();
+    } else {
+      const uint32_t b = static_cast<uint32_t>(wheel_min_) & (kBuckets - 1);
+      Bucket& k = buckets_[b];
+      idx = k.head;
+      k.head = pool_[idx].next;
+      if (k.head == kNone) {
+        k.tail = kNone;
+        bits_[b >> 6] &= ~(1ull << (b & 63));
+        wheel_min_ = next_from(b);
+      }
     }
+    top_ = std::min(wheel_min_, far_.top_ready());
     return release(idx);
   }
   /// The earliest entry (diagnostics), with its cycle.
@@ -316,6 +319,7 @@ class TimingWheel {
   uint64_t bits_[kBuckets / 64] = {};
   TimedHeap<uint32_t> far_;
   uint64_t wheel_min_ = std::numeric_limits<uint64_t>::max();
+  uint64_t top_ = std::numeric_limits<uint64_t>::max();  ///< min(wheel_min_, far_.top_ready())
   uint32_t size_ = 0;
 };
 

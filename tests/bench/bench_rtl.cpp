@@ -7,6 +7,10 @@
 // table, and one JSON object with --json.
 //
 //   bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--only METHOD] [--json]
+//             [--stats-out FILE]
+//
+// --stats-out writes every method's full model statistics, less the host
+// timings, to FILE: two runs of the same model must write the same file.
 //
 // Each method's rays are replayed R times (default 3); the fastest run counts,
 // so the number is the model's speed, not the machine's noise.
@@ -16,6 +20,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -35,6 +40,7 @@ int main(int argc, char** argv) {
   uint32_t width = 256, height = 192;
   bool json = false;
   int repeat = 3;
+  std::string stats_out;
   std::string only;  // stack, restart, parent, hash (default blocks) or hash-none; empty: all
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -46,11 +52,15 @@ int main(int argc, char** argv) {
       height = static_cast<uint32_t>(std::stoul(argv[++i]));
     } else if (a == "--only" && i + 1 < argc) {
       only = argv[++i];
+    } else if (a == "--stats-out" && i + 1 < argc) {
+      stats_out = argv[++i];
     } else if (a == "--repeat" && i + 1 < argc) {
       repeat = std::max(1, std::stoi(argv[++i]));
     } else if (a == "-h" || a == "--help") {
       std::printf("usage: bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--only METHOD] [--json]\n"
-                  "  METHOD: stack, restart, parent, hash (uncle, grand_uncle, postponed) or hash-none\n");
+                  "                 [--stats-out FILE]\n"
+                  "  METHOD: stack, restart, parent, hash (uncle, grand_uncle, postponed) or hash-none\n"
+                  "  --stats-out FILE: every method's full statistics, less host timings, as JSON\n");
       return 0;
     } else {
       scene_spec = a;
@@ -91,6 +101,7 @@ int main(int argc, char** argv) {
                           {Method::Restart, 0},
                           {Method::Parent, 0}};
     nlohmann::json out = nlohmann::json::array();
+    nlohmann::json all_stats = nlohmann::json::object();
     double worst = 1e300;
     if (!json)
       std::printf("%-36s %10s %12s %10s %8s %14s\n", "method", "visits", "cycles", "cyc/ray", "cpu s", "visits/s");
@@ -112,6 +123,11 @@ int main(int argc, char** argv) {
       }
       const std::string name = c.m == Method::Hash ? fmt::format("hash[{}]", blocks_name(c.blocks)) : method_name(c.m);
       const double vps = r["node_visits_per_second"].get<double>();
+      if (!stats_out.empty()) {
+        nlohmann::json sr = r;
+        for (const char* k : {"sim_seconds", "sim_cpu_seconds", "node_visits_per_second"}) sr.erase(k);
+        all_stats[name] = std::move(sr);
+      }
       worst = std::min(worst, vps);
       out.push_back({{"method", name},
                      {"node_visits", r["traversal"]["node_visits"]},
@@ -126,6 +142,11 @@ int main(int argc, char** argv) {
                     static_cast<unsigned long long>(r["traversal"]["node_visits"].get<uint64_t>()),
                     static_cast<unsigned long long>(r["cycles"].get<uint64_t>()), r["cycles_per_ray"].get<double>(),
                     r["sim_cpu_seconds"].get<double>(), vps);
+    }
+    if (!stats_out.empty()) {
+      std::ofstream f(stats_out);
+      if (!f) throw UserError("cannot write " + stats_out);
+      f << all_stats.dump(1) << "\n";
     }
     if (json) {
       std::cout << nlohmann::json{{"scene", scene_spec}, {"rays", batch.rays.size()}, {"results", out},

@@ -54,8 +54,34 @@ MemRequest BacktrackUnit::walk_read(SlotId id) const {
   return r;
 }
 
-void BacktrackUnit::operate(uint64_t c) {
+// The state and the next event are read right after the unit acts, in every
+// cycle it operates: inlined there.
+[[gnu::always_inline]] inline bool BacktrackUnit::occupied(uint64_t t) const {
+  return in_.can_pop(t) || !pipe_.empty() || !walk_wait_.empty() || !walk_flight_.empty() || !to_ret_.empty() ||
+         !to_hash_.empty();
+}
+
+[[gnu::always_inline]] inline Stall BacktrackUnit::stall(uint64_t t) const {
+  if (!walk_wait_.empty() && t < retry_at_) return refused_;
+  if ((!to_ret_.empty() && !ret_->can_push(t)) || (!to_hash_.empty() && !hash_->can_push(t))) return Stall::OutputFull;
+  return Stall::None;
+}
+
+[[gnu::always_inline]] inline uint64_t BacktrackUnit::next_event_cycle() const {
+  uint64_t n = walk_flight_.top_ready();
+  if (!pipe_.empty()) n = std::min(n, std::max(now_ + 1, pipe_.head_done_cycle()));
+  if (!walk_wait_.empty()) n = std::min(n, std::max(now_ + 1, retry_at_));
+  if (!to_ret_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
+  if (!to_hash_.empty() && hash_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
+  if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
+  return n;
+}
+
+void BacktrackUnit::operate(uint64_t c) { step(c); }
+
+uint64_t BacktrackUnit::step(uint64_t c) {
   now_ = c;
+  uint32_t moved = 0;
   while (walk_flight_.top_ready() <= c) {
     const SlotId id = walk_flight_.pop();
     Slot& s = ctx_.slots[id];
@@ -65,7 +91,7 @@ void BacktrackUnit::operate(uint64_t c) {
   if (pipe_.head_done(c)) {
     const SlotId id = pipe_.retire();
     const Slot& s = ctx_.slots[id];
-    ++ctx_.progress;
+    ++moved;
     if (s.src == Source::Hash)
       to_hash_.push(id);
     else if (s.op_n > 0)
@@ -81,7 +107,7 @@ void BacktrackUnit::operate(uint64_t c) {
         walk_wait_.pop();
         walk_flight_.push(rep.ready, id, c);
         ++walk_reads_;
-        ++ctx_.progress;
+        ++moved;
       } else {
         refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
         retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
@@ -92,40 +118,25 @@ void BacktrackUnit::operate(uint64_t c) {
     const SlotId id = to_ret_.pop();
     ret_->push(id, c);
     ctx_.enter(id, Where::Dispatcher, c);
-    ++ctx_.progress;
+    ++moved;
   }
   if (!to_hash_.empty() && hash_->can_push(c)) {
     const SlotId id = to_hash_.pop();
     hash_->push(id, c);
     ctx_.enter(id, Where::Hash, c);
-    ++ctx_.progress;
+    ++moved;
   }
   if (in_.can_pop(c) && pipe_.can_issue(c)) {
     pipe_.issue(in_.pop(c), c);
-    ++ctx_.progress;
+    ++moved;
   }
-  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
-}
-
-bool BacktrackUnit::occupied(uint64_t t) const {
-  return in_.can_pop(t) || !pipe_.empty() || !walk_wait_.empty() || !walk_flight_.empty() || !to_ret_.empty() ||
-         !to_hash_.empty();
-}
-
-Stall BacktrackUnit::stall(uint64_t t) const {
-  if (!walk_wait_.empty() && t < retry_at_) return refused_;
-  if ((!to_ret_.empty() && !ret_->can_push(t)) || (!to_hash_.empty() && !hash_->can_push(t))) return Stall::OutputFull;
-  return Stall::None;
-}
-
-uint64_t BacktrackUnit::next_event_cycle() const {
-  uint64_t n = walk_flight_.top_ready();
-  if (!pipe_.empty()) n = std::min(n, std::max(now_ + 1, pipe_.head_done_cycle()));
-  if (!walk_wait_.empty()) n = std::min(n, std::max(now_ + 1, retry_at_));
-  if (!to_ret_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
-  if (!to_hash_.empty() && hash_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
-  if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
-  return n;
+  ctx_.progress += moved;
+  // Read the state once for the accounting and the next event, then store.
+  const bool o0 = occupied(c), o1 = occupied(c + 1);
+  const Stall s0 = stall(c), s1 = stall(c + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(c, o0, s0, o1, s1);
+  return next;
 }
 
 std::string BacktrackUnit::stuck_reason() const {
@@ -152,11 +163,6 @@ void BacktrackUnit::report(StatSet& st) const {
   report_activity(st, "backtrack", act_, pipe_.issued(), "backtracks computed (ctz, shift, xor; stack pops)");
   st.add("units.backtrack.walk_reads", walk_reads_, "reads",
          "memory reads of restart descents, parent climbs and spilled stack pops");
-}
-
-uint64_t BacktrackUnit::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -13,28 +13,15 @@ BoxTest::BoxTest(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), out_(ret
   pipe_.init((*ctx.cfg)[P::box_latency], (*ctx.cfg)[P::box_issue_interval]);
 }
 
-void BoxTest::operate(uint64_t c) {
-  now_ = c;
-  if (pipe_.head_done(c) && out_->can_push(c)) {
-    const SlotId id = pipe_.retire();
-    out_->push(id, c);
-    ctx_.enter(id, Where::Dispatcher, c);
-    ++ctx_.progress;
-  }
-  if (in_.can_pop(c) && pipe_.can_issue(c)) {
-    pipe_.issue(in_.pop(c), c);
-    ++ctx_.progress;
-  }
-  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
-}
+// The state and the next event are read right after the unit acts, in every
+// cycle it operates: inlined there.
+[[gnu::always_inline]] inline bool BoxTest::occupied(uint64_t t) const { return !pipe_.empty() || in_.can_pop(t); }
 
-bool BoxTest::occupied(uint64_t t) const { return !pipe_.empty() || in_.can_pop(t); }
-
-Stall BoxTest::stall(uint64_t t) const {
+[[gnu::always_inline]] inline Stall BoxTest::stall(uint64_t t) const {
   return pipe_.head_done(t) && !out_->can_push(t) ? Stall::OutputFull : Stall::None;
 }
 
-uint64_t BoxTest::next_event_cycle() const {
+[[gnu::always_inline]] inline uint64_t BoxTest::next_event_cycle() const {
   uint64_t n = kNever;
   if (!pipe_.empty()) {
     const uint64_t d = pipe_.head_done_cycle();
@@ -45,6 +32,30 @@ uint64_t BoxTest::next_event_cycle() const {
   }
   if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
   return n;
+}
+
+void BoxTest::operate(uint64_t c) { step(c); }
+
+uint64_t BoxTest::step(uint64_t c) {
+  now_ = c;
+  uint32_t moved = 0;
+  if (pipe_.head_done(c) && out_->can_push(c)) {
+    const SlotId id = pipe_.retire();
+    out_->push(id, c);
+    ctx_.enter(id, Where::Dispatcher, c);
+    ++moved;
+  }
+  if (in_.can_pop(c) && pipe_.can_issue(c)) {
+    pipe_.issue(in_.pop(c), c);
+    ++moved;
+  }
+  ctx_.progress += moved;
+  // Read the state once for the accounting and the next event, then store.
+  const bool o0 = occupied(c), o1 = occupied(c + 1);
+  const Stall s0 = stall(c), s1 = stall(c + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(c, o0, s0, o1, s1);
+  return next;
 }
 
 std::string BoxTest::stuck_reason() const {
@@ -60,11 +71,6 @@ std::string BoxTest::stuck_reason() const {
 
 void BoxTest::report(StatSet& st) const {
   report_activity(st, "box_test", act_, pipe_.issued(), "nodes whose two child boxes were tested");
-}
-
-uint64_t BoxTest::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -31,7 +31,9 @@ void Dispatcher::stage_next() {
                                 staged_rec_.event_count, staged_events_.size()));
 }
 
-bool Dispatcher::try_send(SlotId id, Target t, uint64_t now) {
+// try_send, route, stall_from and next_event_cycle run for every result the
+// dispatcher takes back: inlined there.
+[[gnu::always_inline]] inline bool Dispatcher::try_send(SlotId id, Target t, uint64_t now) {
   Slot& s = ctx_.slots[id];
   if (s.spill_write) {
     // The pushed entry lies past the on-chip stack: write it out first.
@@ -66,7 +68,7 @@ bool Dispatcher::try_send(SlotId id, Target t, uint64_t now) {
   return true;
 }
 
-void Dispatcher::route(SlotId id, OpKind k, uint64_t now) {
+[[gnu::always_inline]] inline void Dispatcher::route(SlotId id, OpKind k, uint64_t now) {
   if (k == OpKind::Done) {
     retire(id, now);
     return;
@@ -113,7 +115,37 @@ void Dispatcher::admit(uint64_t now) {
   route(id, check_.begin(id, s, ctx_.events[id].data()), now);
 }
 
-void Dispatcher::operate(uint64_t cycle) {
+[[gnu::always_inline]] inline Stall Dispatcher::stall_from(uint64_t t) const {
+  if (staged_ && free_.empty()) return Stall::SlotsFull;
+  for (int k = 0; k < kTargets; ++k) {
+    if (wait_[k].empty()) continue;
+    if (ctx_.slots[wait_[k].front()].spill_write) {
+      if (t < retry_at_) return spill_refused_;
+    } else if (!out_[k]->can_push(t)) {
+      return Stall::OutputFull;
+    }
+  }
+  return Stall::None;
+}
+
+[[gnu::always_inline]] inline uint64_t Dispatcher::next_event_cycle() const {
+  uint64_t n = kNever;
+  if (!returns_.empty()) n = std::max(now_ + 1, returns_.head_visible());
+  for (int t = 0; t < kTargets; ++t) {
+    if (wait_[t].empty()) continue;
+    const Slot& s = ctx_.slots[wait_[t].front()];
+    if (s.spill_write)
+      n = std::min(n, std::max(now_ + 1, retry_at_));
+    else if (out_[t]->can_push(now_ + 1))
+      n = std::min(n, now_ + 1);
+  }
+  if (staged_ && !free_.empty()) n = std::min(n, now_ + 1);
+  return n;
+}
+
+void Dispatcher::operate(uint64_t cycle) { step(cycle); }
+
+uint64_t Dispatcher::step(uint64_t cycle) {
   now_ = cycle;
   blocked_ = Stall::None;
   flight_integral_ += in_flight_ * (cycle - flight_since_);
@@ -144,35 +176,11 @@ void Dispatcher::operate(uint64_t cycle) {
     st = Stall::SlotsFull;
   else if (!wait_[kFetch].empty() || !wait_[kBacktrack].empty())
     st = blocked_ == Stall::None ? Stall::OutputFull : blocked_;
-  act_.set_now_and_next(cycle, in_flight_ > 0, st, in_flight_ > 0, stall_from(cycle + 1));
-}
-
-Stall Dispatcher::stall_from(uint64_t t) const {
-  if (staged_ && free_.empty()) return Stall::SlotsFull;
-  for (int k = 0; k < kTargets; ++k) {
-    if (wait_[k].empty()) continue;
-    if (ctx_.slots[wait_[k].front()].spill_write) {
-      if (t < retry_at_) return spill_refused_;
-    } else if (!out_[k]->can_push(t)) {
-      return Stall::OutputFull;
-    }
-  }
-  return Stall::None;
-}
-
-uint64_t Dispatcher::next_event_cycle() const {
-  uint64_t n = kNever;
-  if (!returns_.empty()) n = std::max(now_ + 1, returns_.head_visible());
-  for (int t = 0; t < kTargets; ++t) {
-    if (wait_[t].empty()) continue;
-    const Slot& s = ctx_.slots[wait_[t].front()];
-    if (s.spill_write)
-      n = std::min(n, std::max(now_ + 1, retry_at_));
-    else if (out_[t]->can_push(now_ + 1))
-      n = std::min(n, now_ + 1);
-  }
-  if (staged_ && !free_.empty()) n = std::min(n, now_ + 1);
-  return n;
+  // Read the state once for the accounting and the next event, then store.
+  const Stall st1 = stall_from(cycle + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(cycle, in_flight_ > 0, st, in_flight_ > 0, st1);
+  return next;
 }
 
 int Dispatcher::oldest_slot() const {
@@ -220,11 +228,6 @@ void Dispatcher::report(StatSet& st) const {
               "cycles from loading a ray to retiring it");
   st.add("ray_latency.min", retired_ ? latency_min_ : 0, "cycles", "shortest ray");
   st.add("ray_latency.max", latency_max_, "cycles", "longest ray");
-}
-
-uint64_t Dispatcher::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -17,60 +17,11 @@ NodeFetch::NodeFetch(UnitContext& ctx, Queue<SlotId>* box_in, Queue<SlotId>* lea
   done_leaf_.reserve(max_outstanding_);
 }
 
-void NodeFetch::operate(uint64_t c) {
-  now_ = c;
-  while (flight_.top_ready() <= c) {
-    const SlotId id = flight_.pop();
-    (ctx_.slots[id].op == OpKind::Inner ? done_inner_ : done_leaf_).push(id);
-  }
-  if (!done_inner_.empty() && box_->can_push(c)) {
-    const SlotId id = done_inner_.pop();
-    box_->push(id, c);
-    ctx_.enter(id, Where::BoxTest, c);
-    --outstanding_;
-    ++ctx_.progress;
-  }
-  if (!done_leaf_.empty() && leaf_->can_push(c)) {
-    const SlotId id = done_leaf_.pop();
-    leaf_->push(id, c);
-    ctx_.enter(id, Where::LeafSeq, c);
-    --outstanding_;
-    ++ctx_.progress;
-  }
-  if (in_.can_pop(c) && outstanding_ < max_outstanding_ && c >= retry_at_) {
-    {
-      const SlotId id = in_.front();
-      const Slot& s = ctx_.slots[id];
-      MemRequest r;
-      if (s.op == OpKind::Inner) {
-        r.addr = ctx_.amap->node(s.node);
-        r.bytes = kNodeBytes;
-        r.table = Table::Nodes;
-      } else {
-        r.addr = ctx_.amap->leaf(s.node);
-        r.bytes = kLeafBytes;
-        r.table = Table::Leaves;
-      }
-      r.slot = id;
-      const MemReply rep = ctx_.memory->access(r, c);
-      if (rep.taken()) {
-        in_.pop(c);
-        flight_.push(rep.ready, id, c);
-        ++outstanding_;
-        ++ctx_.progress;
-        ++(s.op == OpKind::Inner ? inner_reads_ : leaf_reads_);
-      } else {
-        refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
-        retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
-      }
-    }
-  }
-  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
-}
+// The state and the next event are read right after the unit acts, in every
+// cycle it operates: inlined there.
+[[gnu::always_inline]] inline bool NodeFetch::occupied(uint64_t t) const { return outstanding_ > 0 || in_.can_pop(t); }
 
-bool NodeFetch::occupied(uint64_t t) const { return outstanding_ > 0 || in_.can_pop(t); }
-
-Stall NodeFetch::stall(uint64_t t) const {
+[[gnu::always_inline]] inline Stall NodeFetch::stall(uint64_t t) const {
   if (in_.can_pop(t)) {
     if (outstanding_ >= max_outstanding_) return Stall::OutstandingFull;
     if (t < retry_at_) return refused_;
@@ -80,13 +31,71 @@ Stall NodeFetch::stall(uint64_t t) const {
   return Stall::None;
 }
 
-uint64_t NodeFetch::next_event_cycle() const {
+[[gnu::always_inline]] inline uint64_t NodeFetch::next_event_cycle() const {
   uint64_t n = flight_.top_ready();
   if (!done_inner_.empty() && box_->can_push(now_ + 1)) n = now_ + 1;
   if (!done_leaf_.empty() && leaf_->can_push(now_ + 1)) n = now_ + 1;
   if (!in_.empty() && outstanding_ < max_outstanding_)
     n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
   return n;
+}
+
+void NodeFetch::operate(uint64_t c) { step(c); }
+
+uint64_t NodeFetch::step(uint64_t c) {
+  now_ = c;
+  uint32_t moved = 0;
+  while (flight_.top_ready() <= c) {
+    const SlotId id = flight_.pop();
+    (ctx_.slots[id].op == OpKind::Inner ? done_inner_ : done_leaf_).push(id);
+  }
+  if (!done_inner_.empty() && box_->can_push(c)) {
+    const SlotId id = done_inner_.pop();
+    box_->push(id, c);
+    ctx_.enter(id, Where::BoxTest, c);
+    --outstanding_;
+    ++moved;
+  }
+  if (!done_leaf_.empty() && leaf_->can_push(c)) {
+    const SlotId id = done_leaf_.pop();
+    leaf_->push(id, c);
+    ctx_.enter(id, Where::LeafSeq, c);
+    --outstanding_;
+    ++moved;
+  }
+  if (in_.can_pop(c) && outstanding_ < max_outstanding_ && c >= retry_at_) {
+    const SlotId id = in_.front();
+    const Slot& s = ctx_.slots[id];
+    MemRequest r;
+    if (s.op == OpKind::Inner) {
+      r.addr = ctx_.amap->node(s.node);
+      r.bytes = kNodeBytes;
+      r.table = Table::Nodes;
+    } else {
+      r.addr = ctx_.amap->leaf(s.node);
+      r.bytes = kLeafBytes;
+      r.table = Table::Leaves;
+    }
+    r.slot = id;
+    const MemReply rep = ctx_.memory->access(r, c);
+    if (rep.taken()) {
+      in_.pop(c);
+      flight_.push(rep.ready, id, c);
+      ++outstanding_;
+      ++moved;
+      ++(s.op == OpKind::Inner ? inner_reads_ : leaf_reads_);
+    } else {
+      refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
+      retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
+    }
+  }
+  ctx_.progress += moved;
+  // Read the state once for the accounting and the next event, then store.
+  const bool o0 = occupied(c), o1 = occupied(c + 1);
+  const Stall s0 = stall(c), s1 = stall(c + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(c, o0, s0, o1, s1);
+  return next;
 }
 
 std::string NodeFetch::stuck_reason() const {
@@ -115,11 +124,6 @@ void NodeFetch::report(StatSet& st) const {
   report_activity(st, "node_fetch", act_, inner_reads_ + leaf_reads_, "node and leaf-record reads issued");
   st.add("units.node_fetch.inner_reads", inner_reads_, "reads", "inner nodes read for their child boxes");
   st.add("units.node_fetch.leaf_reads", leaf_reads_, "reads", "leaf records read");
-}
-
-uint64_t NodeFetch::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

@@ -56,8 +56,37 @@ void HashLookup::issue(ReadStage& st, Table table, uint64_t now) {
   ++ctx_.progress;
 }
 
-void HashLookup::operate(uint64_t c) {
+// The state and the next event are read right after the unit acts, in every
+// cycle it operates: inlined there.
+[[gnu::always_inline]] inline bool HashLookup::occupied(uint64_t t) const {
+  return in_.can_pop(t) || !arith_.empty() || !d_.wait.empty() || !d_.flight.empty() || !t_.wait.empty() ||
+         !t_.flight.empty() || !done_.empty();
+}
+
+[[gnu::always_inline]] inline Stall HashLookup::stall(uint64_t t) const {
+  if (!sram_) {
+    if (!t_.wait.empty() && t < t_.retry_at) return t_.refused;
+    if (!d_.wait.empty() && t < d_.retry_at) return d_.refused;
+  }
+  if (!done_.empty() && !ret_->can_push(t)) return Stall::OutputFull;
+  return Stall::None;
+}
+
+[[gnu::always_inline]] inline uint64_t HashLookup::next_event_cycle() const {
+  uint64_t n = std::min(d_.flight.top_ready(), t_.flight.top_ready());
+  if (!arith_.empty()) n = std::min(n, std::max(now_ + 1, arith_.head_done_cycle()));
+  if (!d_.wait.empty()) n = std::min(n, std::max(now_ + 1, sram_ ? 0 : d_.retry_at));
+  if (!t_.wait.empty()) n = std::min(n, std::max(now_ + 1, sram_ ? 0 : t_.retry_at));
+  if (!done_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
+  if (!in_.empty() && !arith_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), arith_.next_issue()}));
+  return n;
+}
+
+void HashLookup::operate(uint64_t c) { step(c); }
+
+uint64_t HashLookup::step(uint64_t c) {
   now_ = c;
+  uint32_t moved = 0;
   while (t_.flight.top_ready() <= c) done_.push(t_.flight.pop());
   while (d_.flight.top_ready() <= c) t_.wait.push(d_.flight.pop());
   while (arith_.head_done(c)) d_.wait.push(arith_.retire());
@@ -67,37 +96,19 @@ void HashLookup::operate(uint64_t c) {
     const SlotId id = done_.pop();
     ret_->push(id, c);
     ctx_.enter(id, Where::Dispatcher, c);
-    ++ctx_.progress;
+    ++moved;
   }
   if (in_.can_pop(c) && arith_.can_issue(c)) {
     arith_.issue(in_.pop(c), c);
-    ++ctx_.progress;
+    ++moved;
   }
-  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
-}
-
-bool HashLookup::occupied(uint64_t t) const {
-  return in_.can_pop(t) || !arith_.empty() || !d_.wait.empty() || !d_.flight.empty() || !t_.wait.empty() ||
-         !t_.flight.empty() || !done_.empty();
-}
-
-Stall HashLookup::stall(uint64_t t) const {
-  if (!sram_) {
-    if (!t_.wait.empty() && t < t_.retry_at) return t_.refused;
-    if (!d_.wait.empty() && t < d_.retry_at) return d_.refused;
-  }
-  if (!done_.empty() && !ret_->can_push(t)) return Stall::OutputFull;
-  return Stall::None;
-}
-
-uint64_t HashLookup::next_event_cycle() const {
-  uint64_t n = std::min(d_.flight.top_ready(), t_.flight.top_ready());
-  if (!arith_.empty()) n = std::min(n, std::max(now_ + 1, arith_.head_done_cycle()));
-  if (!d_.wait.empty()) n = std::min(n, std::max(now_ + 1, sram_ ? 0 : d_.retry_at));
-  if (!t_.wait.empty()) n = std::min(n, std::max(now_ + 1, sram_ ? 0 : t_.retry_at));
-  if (!done_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
-  if (!in_.empty() && !arith_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), arith_.next_issue()}));
-  return n;
+  ctx_.progress += moved;
+  // Read the state once for the accounting and the next event, then store.
+  const bool o0 = occupied(c), o1 = occupied(c + 1);
+  const Stall s0 = stall(c), s1 = stall(c + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(c, o0, s0, o1, s1);
+  return next;
 }
 
 std::string HashLookup::stuck_reason() const {
@@ -126,11 +137,6 @@ void HashLookup::report(StatSet& st) const {
   report_activity(st, "hash_lookup", act_, arith_.issued(), "lookups started");
   st.add("units.hash_lookup.d_reads", d_.reads, "reads", sram_ ? "D reads from on-chip SRAM" : "D reads through the hash cache");
   st.add("units.hash_lookup.t_reads", t_.reads, "reads", sram_ ? "T reads from on-chip SRAM" : "T reads through the hash cache");
-}
-
-uint64_t HashLookup::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

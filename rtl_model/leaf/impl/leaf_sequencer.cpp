@@ -13,51 +13,17 @@ LeafSequencer::LeafSequencer(UnitContext& ctx, Queue<TriOp>* tri_fetch_in, Queue
   in_.init(static_cast<uint32_t>((*ctx.cfg)[P::leaf_queue_entries]));
 }
 
-void LeafSequencer::operate(uint64_t c) {
-  now_ = c;
-  if (cur_ < 0 && in_.can_pop(c)) {
-    cur_ = in_.pop(c);
-    Slot& s = ctx_.slots[cur_];
-    s.step = 0;
-    s.done = 0;
-    ++leaves_;
-    ++ctx_.progress;
-  }
-  if (cur_ >= 0) {
-    const SlotId id = static_cast<SlotId>(cur_);
-    Slot& s = ctx_.slots[id];
-    if (s.op_n == 0) {
-      // No triangle to test (the trace tested none): the leaf is done.
-      if (ret_->can_push(c)) {
-        ret_->push(id, c);
-        ctx_.enter(id, Where::Dispatcher, c);
-        cur_ = -1;
-        ++ctx_.progress;
-      }
-    } else if (tri_->can_push(c)) {
-      const Event& e = ctx_.events[id][s.op_ev + s.step];
-      tri_->push(TriOp{id, static_cast<uint32_t>(e.ref)}, c);
-      ++s.step;
-      ++tris_;
-      ++ctx_.progress;
-      if (s.step == s.op_n) {
-        ctx_.enter(id, Where::TriFetch, c);
-        cur_ = -1;
-      }
-    }
-  }
-  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
-}
+// The state and the next event are read right after the unit acts, in every
+// cycle it operates: inlined there.
+[[gnu::always_inline]] inline bool LeafSequencer::occupied(uint64_t t) const { return cur_ >= 0 || in_.can_pop(t); }
 
-bool LeafSequencer::occupied(uint64_t t) const { return cur_ >= 0 || in_.can_pop(t); }
-
-Stall LeafSequencer::stall(uint64_t t) const {
+[[gnu::always_inline]] inline Stall LeafSequencer::stall(uint64_t t) const {
   if (cur_ < 0) return Stall::None;
   const Slot& s = ctx_.slots[cur_];
   return (s.op_n == 0 ? ret_->can_push(t) : tri_->can_push(t)) ? Stall::None : Stall::OutputFull;
 }
 
-uint64_t LeafSequencer::next_event_cycle() const {
+[[gnu::always_inline]] inline uint64_t LeafSequencer::next_event_cycle() const {
   uint64_t n = kNever;
   if (cur_ >= 0) {
     const Slot& s = ctx_.slots[cur_];
@@ -68,6 +34,51 @@ uint64_t LeafSequencer::next_event_cycle() const {
   // but the accounting) at its own cycle.
   if (!in_.empty()) n = std::min(n, std::max(now_ + 1, in_.head_visible()));
   return n;
+}
+
+void LeafSequencer::operate(uint64_t c) { step(c); }
+
+uint64_t LeafSequencer::step(uint64_t c) {
+  now_ = c;
+  uint32_t moved = 0;
+  if (cur_ < 0 && in_.can_pop(c)) {
+    cur_ = in_.pop(c);
+    Slot& s = ctx_.slots[cur_];
+    s.step = 0;
+    s.done = 0;
+    ++leaves_;
+    ++moved;
+  }
+  if (cur_ >= 0) {
+    const SlotId id = static_cast<SlotId>(cur_);
+    Slot& s = ctx_.slots[id];
+    if (s.op_n == 0) {
+      // No triangle to test (the trace tested none): the leaf is done.
+      if (ret_->can_push(c)) {
+        ret_->push(id, c);
+        ctx_.enter(id, Where::Dispatcher, c);
+        cur_ = -1;
+        ++moved;
+      }
+    } else if (tri_->can_push(c)) {
+      const Event& e = ctx_.events[id][s.op_ev + s.step];
+      tri_->push(TriOp{id, static_cast<uint32_t>(e.ref)}, c);
+      ++s.step;
+      ++tris_;
+      ++moved;
+      if (s.step == s.op_n) {
+        ctx_.enter(id, Where::TriFetch, c);
+        cur_ = -1;
+      }
+    }
+  }
+  ctx_.progress += moved;
+  // Read the state once for the accounting and the next event, then store.
+  const bool o0 = occupied(c), o1 = occupied(c + 1);
+  const Stall s0 = stall(c), s1 = stall(c + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(c, o0, s0, o1, s1);
+  return next;
 }
 
 std::string LeafSequencer::stuck_reason() const {
@@ -84,11 +95,6 @@ std::string LeafSequencer::stuck_reason() const {
 void LeafSequencer::report(StatSet& st) const {
   report_activity(st, "leaf_sequencer", act_, leaves_, "leaves walked");
   st.add("units.leaf_sequencer.triangles", tris_, "triangles", "triangles sent to the triangle fetch stage");
-}
-
-uint64_t LeafSequencer::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
 }
 
 }  // namespace ts::rtl

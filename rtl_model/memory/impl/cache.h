@@ -37,11 +37,24 @@ class Cache {
 
   /// The slot holding `line`, or kMiss; does not touch LRU.
   uint32_t find(uint64_t line) const {
+    // Every way is compared (a line is in at most one): no branch on where it is.
     const uint64_t base = set_base(line);
     const uint64_t* t = &tags_[base];
-    for (uint32_t w = 0; w < ways_; ++w)
-      if (t[w] == line) return static_cast<uint32_t>(base + w);
-    return kMiss;
+    uint32_t slot = kMiss;
+    if (ways_ == 4) {  // the default shape, unrolled
+      for (uint32_t w = 0; w < 4; ++w) slot = t[w] == line ? static_cast<uint32_t>(base + w) : slot;
+      return slot;
+    }
+    for (uint32_t w = 0; w < ways_; ++w) slot = t[w] == line ? static_cast<uint32_t>(base + w) : slot;
+    return slot;
+  }
+  /// The slot of the line that all of [addr, addr + bytes) lies in, when that
+  /// line is in the cache; kMiss when it is not, when the bytes span two
+  /// lines, or without a cache. Does not touch LRU.
+  uint32_t find_within_line(uint64_t addr, uint32_t bytes) const {
+    const uint64_t line = addr >> shift_;
+    if ((sets_ == 0) | (((addr + bytes - 1) >> shift_) != line)) return kMiss;
+    return find(line);
   }
   /// The slot to replace in `line`'s set (an invalid one, else the least recently used).
   uint32_t victim(uint64_t line) const {

@@ -135,17 +135,38 @@ void MemorySystem::warm(Table table, uint64_t addr, uint32_t bytes, bool write) 
   }
 }
 
+void MemorySystem::take_port(CacheState& cs, uint64_t now) {
+  cs.port_used = (cs.port_cycle == now ? cs.port_used : 0u) + 1u;
+  cs.port_cycle = now;
+}
+
 MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
   CacheState& cs = caches_[kCacheOfTable[static_cast<int>(r.table)]];
   TableStats& ts = tables_[static_cast<int>(r.table)];
-  MemReply rep;
   if (cs.port_cycle == now && cs.port_used >= cs.ports) {
     ++ts.refused_port;
-    rep.refused = MemRefusal::Port;
-    return rep;
+    return MemReply{0, MemRefusal::Port};
   }
   retire(now);
+  // The common case on its own: a read within one line that is in the cache
+  // (or on its way in). Nothing goes to memory, so nothing else changes.
   Cache& c = cs.cache;
+  const uint32_t slot = r.write ? Cache::kMiss : c.find_within_line(r.addr, r.bytes);
+  if (slot == Cache::kMiss) return access_rest(cs, ts, r, now);
+  const uint64_t hit_ready = now + cs.hit_latency;
+  const uint64_t line_ready = c.meta(slot).ready;
+  const bool pending = line_ready > hit_ready;
+  ++(pending ? ts.pending_hits : ts.hits);
+  c.touch(slot);
+  take_port(cs, now);
+  ++ts.requests;
+  ts.bytes += r.bytes;
+  return MemReply{pending ? line_ready : hit_ready, MemRefusal::None};
+}
+
+MemReply MemorySystem::access_rest(CacheState& cs, TableStats& ts, const MemRequest& r, uint64_t now) {
+  Cache& c = cs.cache;
+  MemReply rep;
   const uint64_t hit_ready = now + cs.hit_latency;
   if (!c.enabled()) {
     if (!r.write && inflight_.size() >= max_outstanding_) {
@@ -167,7 +188,7 @@ MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
     const uint64_t first = c.line_of(r.addr), last = c.line_of(r.addr + r.bytes - 1);
     uint64_t ready = hit_ready;
     if (first == last) {
-      // One line: the common case (a node, a leaf record, most triangles).
+      // One line (a node, a leaf record, most triangles): a miss or a write.
       uint32_t slot = c.find(first);
       if (slot == Cache::kMiss) {
         if (!r.write && inflight_.size() >= max_outstanding_) {
@@ -219,11 +240,7 @@ MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
     }
     rep.ready = r.write ? hit_ready : ready;
   }
-  if (cs.port_cycle != now) {
-    cs.port_cycle = now;
-    cs.port_used = 0;
-  }
-  ++cs.port_used;
+  take_port(cs, now);
   ++ts.requests;
   ts.bytes += r.bytes;
   if (inflight_.size() > max_inflight_) max_inflight_ = inflight_.size();

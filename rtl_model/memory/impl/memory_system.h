@@ -59,7 +59,7 @@ class MemorySystem final : public IMemory {
   const TableStats& table_stats(Table t) const { return tables_[static_cast<int>(t)]; }
 
  private:
-  struct CacheState {
+  struct alignas(128) CacheState {  // a power-of-two size: indexed with a shift
     Cache cache;
     uint32_t hit_latency = 1, ports = 1;
     uint64_t port_cycle = ~0ull;
@@ -70,6 +70,11 @@ class MemorySystem final : public IMemory {
     Table table;
     uint16_t slot;
   };
+  // access() past the port check and the common case (a one-line read hit):
+  // misses, writes, requests across lines, no cache.
+  MemReply access_rest(CacheState& cs, TableStats& ts, const MemRequest& r, uint64_t now);
+  // Counts a taken access on the cache's ports for cycle `now`.
+  static void take_port(CacheState& cs, uint64_t now);
   uint64_t transfer(uint64_t earliest, uint32_t bytes);  // channel: returns the cycle the transfer ends
   // A miss of `line` into `slot` (write: allocated without a fetch): the cycle its data is there.
   uint64_t fill(Cache& c, uint32_t slot, uint64_t line, const MemRequest& r, uint64_t now, uint64_t hit_ready,

@@ -15,14 +15,38 @@ TriFetch::TriFetch(UnitContext& ctx, Queue<SlotId>* test_in) : ctx_(ctx), test_(
   done_.reserve(max_outstanding_);
 }
 
-void TriFetch::operate(uint64_t c) {
+// The state and the next event are read right after the unit acts, in every
+// cycle it operates: inlined there.
+[[gnu::always_inline]] inline bool TriFetch::occupied(uint64_t t) const { return outstanding_ > 0 || in_.can_pop(t); }
+
+[[gnu::always_inline]] inline Stall TriFetch::stall(uint64_t t) const {
+  if (in_.can_pop(t)) {
+    if (outstanding_ >= max_outstanding_) return Stall::OutstandingFull;
+    if (t < retry_at_) return refused_;
+  }
+  if (!done_.empty() && !test_->can_push(t)) return Stall::OutputFull;
+  return Stall::None;
+}
+
+[[gnu::always_inline]] inline uint64_t TriFetch::next_event_cycle() const {
+  uint64_t n = flight_.top_ready();
+  if (!done_.empty() && test_->can_push(now_ + 1)) n = now_ + 1;
+  if (!in_.empty() && outstanding_ < max_outstanding_)
+    n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
+  return n;
+}
+
+void TriFetch::operate(uint64_t c) { step(c); }
+
+uint64_t TriFetch::step(uint64_t c) {
   now_ = c;
+  uint32_t moved = 0;
   while (flight_.top_ready() <= c) done_.push(flight_.pop());
   if (!done_.empty() && test_->can_push(c)) {
     const TriOp op = done_.pop();
     test_->push(op.slot, c);
     --outstanding_;
-    ++ctx_.progress;
+    ++moved;
   }
   if (in_.can_pop(c) && outstanding_ < max_outstanding_ && c >= retry_at_) {
     {
@@ -38,33 +62,20 @@ void TriFetch::operate(uint64_t c) {
         flight_.push(rep.ready, op, c);
         ++outstanding_;
         ++reads_;
-        ++ctx_.progress;
+        ++moved;
       } else {
         refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
         retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
       }
     }
   }
-  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
-}
-
-bool TriFetch::occupied(uint64_t t) const { return outstanding_ > 0 || in_.can_pop(t); }
-
-Stall TriFetch::stall(uint64_t t) const {
-  if (in_.can_pop(t)) {
-    if (outstanding_ >= max_outstanding_) return Stall::OutstandingFull;
-    if (t < retry_at_) return refused_;
-  }
-  if (!done_.empty() && !test_->can_push(t)) return Stall::OutputFull;
-  return Stall::None;
-}
-
-uint64_t TriFetch::next_event_cycle() const {
-  uint64_t n = flight_.top_ready();
-  if (!done_.empty() && test_->can_push(now_ + 1)) n = now_ + 1;
-  if (!in_.empty() && outstanding_ < max_outstanding_)
-    n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
-  return n;
+  ctx_.progress += moved;
+  // Read the state once for the accounting and the next event, then store.
+  const bool o0 = occupied(c), o1 = occupied(c + 1);
+  const Stall s0 = stall(c), s1 = stall(c + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(c, o0, s0, o1, s1);
+  return next;
 }
 
 std::string TriFetch::stuck_reason() const {
@@ -95,42 +106,17 @@ TriTest::TriTest(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), out_(ret
   pipe_.init((*ctx.cfg)[P::tri_latency], (*ctx.cfg)[P::tri_issue_interval]);
 }
 
-void TriTest::operate(uint64_t c) {
-  now_ = c;
-  if (pipe_.head_done(c)) {
-    const SlotId id = pipe_.head();
-    Slot& s = ctx_.slots[id];
-    if (s.done + 1 < s.op_n) {
-      // Not the leaf's last triangle: the result stays in the slot's hit record.
-      pipe_.retire();
-      ++s.done;
-      ++ctx_.progress;
-    } else if (out_->can_push(c)) {
-      pipe_.retire();
-      ++s.done;
-      out_->push(id, c);
-      ctx_.enter(id, Where::Dispatcher, c);
-      ++ctx_.progress;
-    }
-  }
-  if (in_.can_pop(c) && pipe_.can_issue(c)) {
-    const SlotId id = in_.pop(c);
-    ctx_.enter(id, Where::TriTest, c);
-    pipe_.issue(id, c);
-    ++ctx_.progress;
-  }
-  act_.set_now_and_next(c, occupied(c), stall(c), occupied(c + 1), stall(c + 1));
-}
+// The state and the next event are read right after the unit acts, in every
+// cycle it operates: inlined there.
+[[gnu::always_inline]] inline bool TriTest::occupied(uint64_t t) const { return !pipe_.empty() || in_.can_pop(t); }
 
-bool TriTest::occupied(uint64_t t) const { return !pipe_.empty() || in_.can_pop(t); }
-
-Stall TriTest::stall(uint64_t t) const {
+[[gnu::always_inline]] inline Stall TriTest::stall(uint64_t t) const {
   if (!pipe_.head_done(t)) return Stall::None;
   const Slot& s = ctx_.slots[pipe_.head()];
   return s.done + 1 >= s.op_n && !out_->can_push(t) ? Stall::OutputFull : Stall::None;
 }
 
-uint64_t TriTest::next_event_cycle() const {
+[[gnu::always_inline]] inline uint64_t TriTest::next_event_cycle() const {
   uint64_t n = kNever;
   if (!pipe_.empty()) {
     const uint64_t d = pipe_.head_done_cycle();
@@ -145,6 +131,42 @@ uint64_t TriTest::next_event_cycle() const {
   return n;
 }
 
+void TriTest::operate(uint64_t c) { step(c); }
+
+uint64_t TriTest::step(uint64_t c) {
+  now_ = c;
+  uint32_t moved = 0;
+  if (pipe_.head_done(c)) {
+    const SlotId id = pipe_.head();
+    Slot& s = ctx_.slots[id];
+    if (s.done + 1 < s.op_n) {
+      // Not the leaf's last triangle: the result stays in the slot's hit record.
+      pipe_.retire();
+      ++s.done;
+      ++moved;
+    } else if (out_->can_push(c)) {
+      pipe_.retire();
+      ++s.done;
+      out_->push(id, c);
+      ctx_.enter(id, Where::Dispatcher, c);
+      ++moved;
+    }
+  }
+  if (in_.can_pop(c) && pipe_.can_issue(c)) {
+    const SlotId id = in_.pop(c);
+    ctx_.enter(id, Where::TriTest, c);
+    pipe_.issue(id, c);
+    ++moved;
+  }
+  ctx_.progress += moved;
+  // Read the state once for the accounting and the next event, then store.
+  const bool o0 = occupied(c), o1 = occupied(c + 1);
+  const Stall s0 = stall(c), s1 = stall(c + 1);
+  const uint64_t next = next_event_cycle();
+  act_.set_now_and_next(c, o0, s0, o1, s1);
+  return next;
+}
+
 std::string TriTest::stuck_reason() const {
   std::string r;
   if (!pipe_.empty())
@@ -156,16 +178,6 @@ std::string TriTest::stuck_reason() const {
 
 void TriTest::report(StatSet& st) const {
   report_activity(st, "tri_test", act_, pipe_.issued(), "triangles tested");
-}
-
-uint64_t TriFetch::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
-}
-
-uint64_t TriTest::step(uint64_t cycle) {
-  operate(cycle);
-  return next_event_cycle();
 }
 
 }  // namespace ts::rtl
