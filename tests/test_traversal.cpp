@@ -247,6 +247,46 @@ TEST(EmbreeCheckProcedural, ZeroMismatchesEveryMethodAndBlock) {
   for (const char* s : {"default", "hairball", "grid", "tetra"}) expect_matches_embree(s, 64, 48);
 }
 
+// Dragon's primary ray 431864 at 1024x768: Embree names prim 417071 at
+// t 0.3026315, which in double the ray misses; ours (422941) is hit in double
+// at the same t. The check must count it as Embree's confirmed error, say
+// why, and not as a mismatch; and the same ray with Embree's answer
+// pretended to be at a clearly smaller t must stay a mismatch (the rule may
+// not hide a closer surface we skipped).
+TEST(EmbreeCheckConfirmed, EmbreeTriangleMissedInDoubleIsEmbreesError) {
+  TS_REQUIRE_SHARED_SCENES();
+  const auto& b = test::built(test::shared_scene("dragon.glb"));
+  const SceneView v = b.view();
+  RayOptions o;
+  o.width = 1024;
+  o.height = 768;
+  const RayBatch all = make_rays(RayType::Primary, b.scene, b.bvh, v, o);
+  ASSERT_GT(all.rays.size(), 431864u);
+  RayBatch one;
+  one.type = RayType::Primary;
+  one.rays = {all.rays[431864]};
+  one.pixel = {all.pixel[431864]};
+  one.width = 1;
+  one.height = 1;
+  one.spp = 1;
+  EmbreeReference ref(b.scene);
+  std::vector<RefHit> expect = ref.trace(one, 0);
+  ASSERT_EQ(expect.size(), 1u);
+  const MethodConfig hash{Method::Hash, kBlockUncle | kBlockGrandUncle | kBlockPostponed};
+  const CheckResult r = run_check(b.scene, b.bvh, v, one, expect, hash, 1);
+  if (r.reference_misses == 0 && r.mismatches == 0)
+    GTEST_SKIP() << "skipped: Embree now agrees on this ray (prim " << expect[0].prim
+                 << "), so the rule is not exercised";
+  EXPECT_EQ(r.mismatches, 0u) << (r.examples.empty() ? "" : r.examples[0]);
+  ASSERT_EQ(r.reference_misses, 1u);
+  EXPECT_NE(r.reference_examples.at(0).find("misses Embree's triangle"), std::string::npos)
+      << r.reference_examples.at(0);
+  // Embree's prim at a clearly closer t: a closer surface, never excused.
+  expect[0].t *= 0.99f;
+  const CheckResult closer = run_check(b.scene, b.bvh, v, one, expect, hash, 1);
+  EXPECT_EQ(closer.mismatches, 1u);
+}
+
 TEST(Rays, DeterministicAndSecondaryCountsAddUp) {
   const auto& b = test::built("default");
   const SceneView v = b.view();
