@@ -620,19 +620,8 @@ struct SmallWorld {
   Bvh bvh = build_bvh(scene, BuildOptions{});
   PerfectHash hash = build_bvh_hash(bvh, HashOptions{});
   SceneView view() const {
-    SceneView v;
-    v.nodes = bvh.nodes.data();
-    v.leaves = bvh.leaves.data();
-    v.tris = bvh.tris.data();
-    v.node_parent = bvh.node_parent.data();
-    v.leaf_parent = bvh.leaf_parent.data();
-    v.node_count = static_cast<uint32_t>(bvh.nodes.size());
-    v.leaf_count = static_cast<uint32_t>(bvh.leaves.size());
-    v.tri_count = static_cast<uint32_t>(bvh.tris.size());
-    v.root = bvh.root;
-    v.depth = bvh.depth;
-    v.hash = hash.view();
-    return v;
+    const HashView h = hash.view();
+    return scene_view(bvh, &h);
   }
 };
 

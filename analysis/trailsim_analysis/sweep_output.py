@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
 import pandas as pd
+
+from trailsim_analysis import sweep_tasks as T
 
 #: Columns that differ between two runs of the same sweep (host timing, ids).
 VOLATILE_COLUMNS = ("run_id", "seconds", "started", "finished", "host", "sim_seconds", "sim_cpu_seconds",
@@ -151,26 +151,10 @@ def _arrow_friendly(df: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
-def _replace_into(path: Path, write) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
-
-
 def write_table(df: pd.DataFrame, out: Path) -> list[Path]:
     """OUT/table.parquet (pyarrow) and OUT/table.csv, each replaced atomically."""
-    pq = _replace_into(Path(out) / "table.parquet", lambda t: df.to_parquet(t, engine="pyarrow", index=False))
-    csv = _replace_into(Path(out) / "table.csv", lambda t: df.to_csv(t, index=False))
+    pq = T.replace_into(Path(out) / "table.parquet", lambda t: df.to_parquet(t, engine="pyarrow", index=False))
+    csv = T.replace_into(Path(out) / "table.csv", lambda t: df.to_csv(t, index=False))
     return [pq, csv]
 
 
@@ -372,9 +356,9 @@ def draw_chart(df: pd.DataFrame, spec: dict, sw, out_dir: Path, units: dict[str,
     fig.suptitle(str(spec.get("title") or f"{sw.name}: {', '.join(ys)} by {spec['x']}"), fontsize=12)
     fig.tight_layout()
     png = out_dir / f"{name}.png"
-    _replace_into(png, lambda t: fig.savefig(t, format="png", dpi=110, bbox_inches="tight"))
+    T.replace_into(png, lambda t: fig.savefig(t, format="png", dpi=110, bbox_inches="tight"))
     plt.close(fig)
-    _replace_into(out_dir / f"{name}.csv", lambda t: data.to_csv(t, index=False))
+    T.replace_into(out_dir / f"{name}.csv", lambda t: data.to_csv(t, index=False))
     if data.empty:
         return png, None
     pivot = data.pivot_table(index=["panel", "x"] if len(panels) > 1 else ["x"], columns=["y_name", "series"],

@@ -18,8 +18,6 @@ trailsim_analysis sweep-report OUT`` writes it again from the folder.
 from __future__ import annotations
 
 import datetime as _dt
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +26,7 @@ import pandas as pd
 from trailsim_analysis import readings as RD
 from trailsim_analysis import stats as S
 from trailsim_analysis import sweep_output as O
+from trailsim_analysis import sweep_tasks as T
 from trailsim_analysis.report import CSS, esc, fmt_num, img_tag, table
 
 REPORT_NAME = "report.html"
@@ -43,27 +42,9 @@ class SweepFolderError(Exception):
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Writes `text` to a temporary file beside `path`, then os.replace: a
-    reader sees the old file or the whole new one, never half of one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # a report to open and share, not mkstemp's 0600
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
+    """Writes `text` to `path` through sweep_tasks.replace_into, readable by
+    all (a report to open and share)."""
+    return T.replace_into(path, lambda t: T.write_synced(t, text), shareable=True)
 
 
 def load_folder(out: str | Path) -> dict:

@@ -38,18 +38,21 @@ TRACE_META_FORMAT = "trailsim-sweep-trace"
 STDERR_TAIL = 4000
 
 
-def atomic_write_json(path: str | Path, data) -> Path:
-    """Writes `data` as JSON to `path` via a temporary file in the same folder
-    and os.replace, so readers see the old file or the whole new one."""
+def replace_into(path: str | Path, write, shareable: bool = False) -> Path:
+    """Calls write(tmp) for a temporary file beside `path`, then os.replace:
+    readers see the old file or the whole new one, never half of one; the
+    temporary file is removed when anything fails. `shareable`: the file
+    gets the umask's usual mode instead of mkstemp's 0600 (reports)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=1, sort_keys=False)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
+        write(tmp)
+        if shareable:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -58,6 +61,19 @@ def atomic_write_json(path: str | Path, data) -> Path:
             pass
         raise
     return path
+
+
+def write_synced(tmp: str | Path, text: str) -> None:
+    """Writes `text` to `tmp` and flushes it to disk."""
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def atomic_write_json(path: str | Path, data) -> Path:
+    """Writes `data` as JSON to `path` through replace_into."""
+    return replace_into(path, lambda t: write_synced(t, json.dumps(data, indent=1, sort_keys=False) + "\n"))
 
 
 def read_json(path: str | Path):
