@@ -74,15 +74,8 @@ int main(int argc, char** argv) {
     const Scene s = load_scene(spec);
     const Bvh bvh = build_bvh(s, BuildOptions{});
     const PerfectHash h = build_bvh_hash(bvh, HashOptions{});
-    SceneView v;
-    v.nodes = bvh.nodes.data();
-    v.leaves = bvh.leaves.data();
-    v.tris = bvh.tris.data();
-    v.node_parent = bvh.node_parent.data();
-    v.leaf_parent = bvh.leaf_parent.data();
-    v.root = bvh.root;
-    v.depth = bvh.depth;
-    v.hash = h.view();
+    const HashView hv = h.view();
+    const SceneView v = scene_view(bvh, &hv);
     EmbreeReference ref(s);
     const std::string short_name = std::filesystem::path(spec).filename().string();
     for (RayType type : {RayType::Primary, RayType::Shadow, RayType::Diffuse}) {
