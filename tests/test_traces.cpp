@@ -95,8 +95,10 @@ class Traces : public ::testing::Test {
   }
 };
 
-TraceHeader sample_header(uint64_t rays) {
+TraceHeader sample_header(uint64_t rays, uint32_t width = 0) {
   TraceHeader h;
+  h.width = width;
+  h.height = width ? 100 : 0;
   h.trailsim_version = "test";
   h.scene = "hand-made";
   h.bvh_fingerprint = 0x0123456789abcdefull;
@@ -161,9 +163,9 @@ struct Sample {
   std::vector<std::vector<Event>> events;
 };
 Sample write_sample(const std::string& path, uint32_t rays, uint32_t per_chunk, unsigned threads = 1,
-                    bool big_ray = false) {
+                    bool big_ray = false, uint32_t width = 0) {
   Sample s;
-  TraceWriter w(path, sample_header(rays), per_chunk);
+  TraceWriter w(path, sample_header(rays, width), per_chunk);
   w.set_threads(threads);
   for (uint32_t r = 0; r < rays; ++r) {
     const uint32_t rounds = big_ray && r == rays / 2 ? 500 : (r * 7) % 23;
@@ -306,9 +308,21 @@ struct RawChunk {
   uint64_t events = 0;
   uint64_t raw = 0;
   std::string compressed;
+  uint32_t x_min = 0, x_max = 0;  // version 2: the image fields of the index entry
+  uint64_t x_sum = 0, y_sum = 0;
 };
-RawChunk raw_chunk(uint64_t first, const std::vector<RayRecord>& recs, const std::vector<Event>& ev, int level = 3) {
+RawChunk raw_chunk(uint64_t first, const std::vector<RayRecord>& recs, const std::vector<Event>& ev, int level = 3,
+                   uint32_t width = 0) {
   RawChunk c;
+  if (width) {
+    c.x_min = ~0u;
+    for (const RayRecord& r : recs) {
+      c.x_min = std::min(c.x_min, r.pixel % width);
+      c.x_max = std::max(c.x_max, r.pixel % width);
+      c.x_sum += r.pixel % width;
+      c.y_sum += r.pixel / width;
+    }
+  }
   c.first_ray = first;
   c.rays = static_cast<uint32_t>(recs.size());
   c.events = ev.size();
@@ -319,7 +333,7 @@ RawChunk raw_chunk(uint64_t first, const std::vector<RayRecord>& recs, const std
   c.compressed.resize(ZSTD_compress(c.compressed.data(), c.compressed.size(), payload.data(), payload.size(), level));
   return c;
 }
-std::string raw_file(const std::string& header_json, const std::vector<RawChunk>& chunks, uint32_t version = 1) {
+std::string raw_file(const std::string& header_json, const std::vector<RawChunk>& chunks, uint32_t version = 2) {
   std::string f = "TRLSIMTR";
   put<uint32_t>(f, version);
   put<uint32_t>(f, 0x01020304u);
@@ -335,6 +349,12 @@ std::string raw_file(const std::string& header_json, const std::vector<RawChunk>
     put<uint64_t>(index, c.events);
     put<uint64_t>(index, c.raw);
     put<uint64_t>(index, c.compressed.size());
+    if (version >= 2) {
+      put<uint32_t>(index, c.x_min);
+      put<uint32_t>(index, c.x_max);
+      put<uint64_t>(index, c.x_sum);
+      put<uint64_t>(index, c.y_sum);
+    }
     f += "CHNK";
     put<uint64_t>(f, c.first_ray);
     put<uint32_t>(f, c.rays);
@@ -353,8 +373,40 @@ std::string raw_file(const std::string& header_json, const std::vector<RawChunk>
 }
 
 TEST_F(Traces, FormatMdDescribesTheWriterByteForByte) {
-  const std::string path = file("w.trace");
-  const Sample s = write_sample(path, 12, 5);
+  // Without an image (its fields are 0) and with one 7 pixels wide (ray r
+  // lies on pixel 2r: columns and rows change within a chunk).
+  for (uint32_t width : {0u, 7u}) {
+    const std::string path = file(fmt::format("w{}.trace", width));
+    const Sample s = write_sample(path, 12, 5, 1, false, width);
+    std::vector<RawChunk> chunks;
+    for (uint32_t first = 0; first < 12; first += 5) {
+      std::vector<RayRecord> recs;
+      std::vector<Event> ev;
+      for (uint32_t r = first; r < std::min(12u, first + 5); ++r) {
+        recs.push_back(s.recs[r]);
+        ev.insert(ev.end(), s.events[r].begin(), s.events[r].end());
+      }
+      chunks.push_back(raw_chunk(first, recs, ev, 3, width));
+    }
+    if (width) {
+      EXPECT_GT(chunks[1].x_sum, 0u);
+    }
+    EXPECT_EQ(raw_file(sample_header(12, width).to_json().dump(), chunks), read_bytes(path)) << "width " << width;
+    TraceReader r(path);
+    for (std::size_t i = 0; i < r.chunk_count(); ++i) {
+      EXPECT_TRUE(r.chunk_info(i).has_pixels);
+      EXPECT_EQ(r.chunk_info(i).x_sum, chunks[i].x_sum);
+      EXPECT_EQ(r.chunk_info(i).y_sum, chunks[i].y_sum);
+      EXPECT_EQ(r.chunk_info(i).x_max, chunks[i].x_max);
+    }
+  }
+}
+
+// Version 1 (44-byte index entries, no image fields) is still read; its
+// chunks say nothing of the image.
+TEST_F(Traces, Version1FilesAreStillRead) {
+  const std::string path = file("v1.trace");
+  const Sample s = write_sample(path, 12, 5, 1, false, 7);
   std::vector<RawChunk> chunks;
   for (uint32_t first = 0; first < 12; first += 5) {
     std::vector<RayRecord> recs;
@@ -365,7 +417,31 @@ TEST_F(Traces, FormatMdDescribesTheWriterByteForByte) {
     }
     chunks.push_back(raw_chunk(first, recs, ev));
   }
-  EXPECT_EQ(raw_file(sample_header(12).to_json().dump(), chunks), read_bytes(path));
+  TraceHeader h = sample_header(12, 7);
+  h.version = 1;
+  write_bytes(path, raw_file(h.to_json().dump(), chunks, 1));
+  TraceReader r(path);
+  EXPECT_EQ(r.header().version, 1u);
+  ASSERT_EQ(r.chunk_count(), 3u);
+  TraceChunk c;
+  for (std::size_t i = 0; i < r.chunk_count(); ++i) {
+    EXPECT_FALSE(r.chunk_info(i).has_pixels);
+    r.read_chunk(i, c);
+    EXPECT_EQ(std::memcmp(c.rays.data(), &s.recs[c.first_ray], c.rays.size() * sizeof(RayRecord)), 0);
+  }
+  // Written again, it becomes version 2.
+  const std::string again = file("v1_again.trace");
+  {
+    TraceWriter w(again, r.header(), 5);
+    for (std::size_t i = 0; i < r.chunk_count(); ++i) {
+      r.read_chunk(i, c);
+      for (std::size_t k = 0; k < c.rays.size(); ++k) w.add_ray(c.rays[k], c.events_of(k));
+    }
+    w.finish();
+  }
+  TraceReader r2(again);
+  EXPECT_EQ(r2.header().version, kTraceVersion);
+  EXPECT_TRUE(r2.chunk_info(0).has_pixels);
 }
 
 // ---------------------------------------------------- refused: bad content
@@ -403,9 +479,36 @@ TEST_F(BadTraces, WrongMagic) {
 
 TEST_F(BadTraces, OtherVersion) {
   std::string b = good;
-  const uint32_t v = 2;
-  std::memcpy(b.data() + 8, &v, 4);
-  EXPECT_THAT(refuse(b), HasSubstr("byte 8: trace format version 2; this trailsim reads version 1"));
+  for (uint32_t v : {0u, 3u}) {
+    std::memcpy(b.data() + 8, &v, 4);
+    EXPECT_THAT(refuse(b), HasSubstr(fmt::format("byte 8: trace format version {}; this trailsim reads versions 1 to 2", v)));
+  }
+}
+
+// The image fields of an index entry: out of the image when the file is
+// opened, or not what the chunk's rays give when it is read.
+TEST_F(BadTraces, ImageFieldsThatDoNotFit) {
+  std::vector<RayRecord> recs = {ray_record(1, 11), ray_record(2, 22)};  // pixels 2 and 4
+  std::vector<Event> ev = ray_events(1, 1);
+  const std::vector<Event> ev2 = ray_events(2, 2);
+  ev.insert(ev.end(), ev2.begin(), ev2.end());
+  const std::string hdr = sample_header(2, 3).to_json().dump();  // 3 pixels wide: columns 2 and 1, rows 0 and 1
+  RawChunk c = raw_chunk(0, recs, ev, 3, 3);
+  EXPECT_EQ(c.x_min, 1u);
+  EXPECT_EQ(c.x_sum, 3u);
+  EXPECT_EQ(c.y_sum, 1u);
+  write_bytes(path, raw_file(hdr, {c}));
+  EXPECT_NO_THROW(read_all(path));
+  RawChunk wide = c;
+  wide.x_max = 3;  // column 3 of an image 3 wide
+  EXPECT_THAT(refuse(raw_file(hdr, {wide})), HasSubstr("do not fit an image 3 wide"));
+  RawChunk rows = c;
+  rows.y_sum = 7;
+  EXPECT_THAT(refuse(raw_file(hdr, {rows})), HasSubstr("the index says its rays' pixels lie in columns 1..2"));
+  write_bytes(path, raw_file(hdr, {rows}));
+  TraceReader rr(path);
+  std::vector<RayRecord> only;
+  EXPECT_THROW(rr.read_chunk_rays(0, only), UserError);
 }
 
 TEST_F(BadTraces, OtherByteOrder) {
@@ -662,8 +765,12 @@ TEST_F(Traces, HostCaptureIsDeterministicAndRecordsWhatTheCoreDoes) {
     EXPECT_EQ(rd.header().blocks, cfg.blocks);
     TraceChunk c;
     std::vector<Event> buf(1 << 16);
+    std::vector<RayRecord> records_only;
     for (std::size_t k = 0; k < rd.chunk_count(); ++k) {
       rd.read_chunk(k, c);
+      rd.read_chunk_rays(k, records_only);
+      ASSERT_EQ(records_only.size(), c.rays.size());
+      EXPECT_EQ(std::memcmp(records_only.data(), c.rays.data(), c.rays.size() * sizeof(RayRecord)), 0) << "chunk " << k;
       for (std::size_t i = 0; i < c.rays.size(); ++i) {
         const std::size_t ray = c.first_ray + i;
         RecordingHooks hooks;
@@ -682,6 +789,51 @@ TEST_F(Traces, HostCaptureIsDeterministicAndRecordsWhatTheCoreDoes) {
         EXPECT_EQ(std::memcmp(c.events_of(i).data(), buf.data(), hooks.count * sizeof(Event)), 0) << "ray " << ray;
       }
     }
+  }
+}
+
+// The records of a chunk whose compressed records span several reads (the
+// reader takes 64 KiB first, then more as the decompressor needs it) equal
+// the whole chunk's; a chunk cut short inside its records is refused.
+TEST_F(Traces, ChunkRecordsAloneEqualTheWholeChunksAcrossReads) {
+  const SmallWorld& w = world();
+  const SceneView view = w.view();
+  RayOptions ro;
+  ro.width = 160;
+  ro.height = 120;
+  const RayBatch batch = make_rays(RayType::Primary, w.scene, w.bvh, view, ro);
+  ASSERT_GT(batch.rays.size(), 8000u);
+  const MethodConfig cfg{Method::Stack, 0};
+  const TraceHeader h = make_trace_header("test-cloud", w.bvh, &w.hash, cfg, batch);
+  CaptureOptions opt;
+  opt.config = cfg;
+  opt.chunk_rays = 8000;  // 640 kB of records in the first chunk
+  const std::string p = file("records.trace");
+  capture_host(view, batch, h, p, opt);
+  TraceReader rd(p);
+  ASSERT_GE(rd.chunk_count(), 2u);
+  EXPECT_GT(rd.chunk_info(0).compressed_bytes, 128u << 10) << "the records must take more than one read";
+  TraceChunk c;
+  std::vector<RayRecord> recs;
+  for (std::size_t k = 0; k < rd.chunk_count(); ++k) {
+    rd.read_chunk(k, c);
+    rd.read_chunk_rays(k, recs);
+    ASSERT_EQ(recs.size(), c.rays.size());
+    EXPECT_EQ(std::memcmp(recs.data(), c.rays.data(), recs.size() * sizeof(RayRecord)), 0) << "chunk " << k;
+  }
+  // The first chunk's compressed bytes zeroed from 4 kB on: the records
+  // cannot decode, and the reader says so.
+  std::string bytes = read_bytes(p);
+  const uint64_t at = rd.chunk_info(0).file_offset + 4096;
+  for (uint64_t i = at; i < at + 4096; ++i) bytes[i] = 0;
+  const std::string bad = file("records_bad.trace");
+  { std::ofstream(bad, std::ios::binary) << bytes; }
+  TraceReader rb(bad);
+  try {
+    rb.read_chunk_rays(0, recs);
+    ADD_FAILURE() << "a corrupt frame read as records";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("chunk 0"), std::string::npos) << e.what();
   }
 }
 

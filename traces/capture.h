@@ -29,7 +29,7 @@ TraceHeader make_trace_header(const std::string& scene, const Bvh& bvh, const Pe
 
 struct CaptureOptions {
   MethodConfig config;
-  uint32_t chunk_rays = 4096;               ///< rays per trace chunk
+  uint32_t chunk_rays = 1024;               ///< rays per trace chunk (the unit of seeking: the sampled model reads only the chunks its units lie in)
   uint32_t max_events_per_ray = 1u << 22;   ///< a ray needing more is refused (UserError)
   uint32_t initial_events_per_ray = 4096;   ///< first size of each thread's event buffer (grown on overflow)
   unsigned threads = 0;                     ///< traversal and compression threads; 0: all cores

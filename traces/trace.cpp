@@ -35,7 +35,8 @@ constexpr uint32_t kByteOrderSwapped = 0x04030201u;
 
 constexpr uint64_t kPreambleFixed = 20;     // magic, version, byte-order mark, header length
 constexpr uint64_t kChunkHeaderBytes = 44;  // CHNK, first_ray, ray_count, event_count, raw, compressed, crc
-constexpr uint64_t kIndexEntryBytes = 44;   // offset, first_ray, ray_count, event_count, raw, compressed
+constexpr uint64_t kIndexEntryBytesV1 = 44;  // offset, first_ray, ray_count, event_count, raw, compressed
+constexpr uint64_t kIndexEntryBytes = 68;    // version 2: then x_min, x_max, x_sum, y_sum
 constexpr uint64_t kIndexFixed = 16;        // INDX, count, crc
 constexpr uint64_t kFooterBytes = 16;       // index offset, TRLSIMEN
 constexpr uint64_t kMaxHeaderBytes = 16ull << 20;
@@ -211,6 +212,23 @@ void check_fingerprint(const TraceHeader& h, uint64_t bvh_fingerprint, uint64_t 
 
 // --------------------------------------------------------------------- writer
 
+void chunk_pixel_stats(std::span<const RayRecord> rays, uint32_t width, TraceChunkInfo& info) {
+  info.has_pixels = true;
+  info.x_min = info.x_max = 0;
+  info.x_sum = info.y_sum = 0;
+  if (width == 0 || rays.empty()) return;
+  uint32_t lo = UINT32_MAX, hi = 0;
+  for (const RayRecord& r : rays) {
+    const uint32_t x = r.pixel % width;
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+    info.x_sum += x;
+    info.y_sum += r.pixel / width;
+  }
+  info.x_min = lo;
+  info.x_max = hi;
+}
+
 namespace {
 
 /// The uncompressed payload of a chunk: RayRecord[rays] then Event[events],
@@ -233,8 +251,9 @@ struct PendingChunk {
 
 /// Encodes and compresses one chunk (pure: the same input gives the same bytes).
 PendingChunk compress_chunk(uint64_t first_ray, const std::vector<RayRecord>& rays, const std::vector<Event>& events,
-                            int level) {
+                            int level, uint32_t width) {
   PendingChunk c;
+  chunk_pixel_stats(rays, width, c.info);
   c.info.first_ray = first_ray;
   c.info.ray_count = static_cast<uint32_t>(rays.size());
   c.info.event_count = events.size();
@@ -310,12 +329,13 @@ struct TraceWriter::Impl {
                                   chunk_first, events.size(), kMaxChunkRawBytes));
     const uint64_t count = rays.size();
     if (threads <= 1) {
-      write_chunk(compress_chunk(chunk_first, rays, events, level));
+      write_chunk(compress_chunk(chunk_first, rays, events, level, header.width));
     } else {
       drain(threads - 1);
       jobs.push_back(std::async(std::launch::async,
-                                [first = chunk_first, r = std::move(rays), e = std::move(events), lv = level]() {
-                                  return compress_chunk(first, r, e, lv);
+                                [first = chunk_first, r = std::move(rays), e = std::move(events), lv = level,
+                                 w = header.width]() {
+                                  return compress_chunk(first, r, e, lv, w);
                                 }));
     }
     chunk_first += count;
@@ -335,8 +355,8 @@ TraceWriter::TraceWriter(const std::string& path, const TraceHeader& header, uin
   m.level = zstd_level;
   if (zstd_level < ZSTD_minCLevel() || zstd_level > ZSTD_maxCLevel())
     throw UserError(fmt::format("zstd level {} out of range [{}, {}]", zstd_level, ZSTD_minCLevel(), ZSTD_maxCLevel()));
-  if (header.version != kTraceVersion)
-    TS_PANIC(fmt::format("writing a trace header of version {}; this writer writes {}", header.version, kTraceVersion));
+  // A header read from an older trace is written as this writer's version.
+  m.header.version = kTraceVersion;
   const fs::path target(path);
   if (target.filename().empty()) throw UserError(fmt::format("{}: not a file name", path));
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
@@ -349,7 +369,7 @@ TraceWriter::TraceWriter(const std::string& path, const TraceHeader& header, uin
       throw UserError(fmt::format("{}: cannot write the trace: folder {} does not exist", path, dir.string()));
     throw UserError(fmt::format("{}: cannot write the trace (temporary file {}): {}", path, m.tmp, std::strerror(e)));
   }
-  const std::string hj = header.to_json().dump();
+  const std::string hj = m.header.to_json().dump();
   std::string pre;
   pre.append(kMagic, 8);
   put<uint32_t>(pre, kTraceVersion);
@@ -404,6 +424,10 @@ void TraceWriter::finish() {
     put<uint64_t>(idx, c.event_count);
     put<uint64_t>(idx, c.raw_bytes);
     put<uint64_t>(idx, c.compressed_bytes);
+    put<uint32_t>(idx, c.x_min);
+    put<uint32_t>(idx, c.x_max);
+    put<uint64_t>(idx, c.x_sum);
+    put<uint64_t>(idx, c.y_sum);
   }
   put<uint32_t>(idx, crc_of(idx.data(), idx.size()));
   put<uint64_t>(idx, index_offset);
@@ -430,6 +454,8 @@ struct TraceReader::Impl {
   uint64_t header_end = 0;
   uint64_t index_offset = 0;
   TraceHeader header;
+  uint32_t version = kTraceVersion;
+  uint64_t entry_bytes = kIndexEntryBytes;  // of this file's version
   std::vector<TraceChunkInfo> chunks;
   uint64_t raw = 0, events = 0;
 
@@ -493,7 +519,7 @@ struct TraceReader::Impl {
         {
           const auto h = read_at(pos, 12);
           const uint64_t n = get<uint64_t>(h.data() + 4);
-          if (n <= size / kIndexEntryBytes) expect = pos + kIndexFixed + n * kIndexEntryBytes + kFooterBytes;
+          if (n <= size / entry_bytes) expect = pos + kIndexFixed + n * entry_bytes + kFooterBytes;
         }
         if (expect == size) fail(size - 8, fmt::format("bad footer magic \"{}\", expected \"TRLSIMEN\" (corrupt file)",
                                                        printable(read_at(size - 8, 8).data(), 8)));
@@ -530,8 +556,11 @@ struct TraceReader::Impl {
     if (bom == kByteOrderSwapped)
       fail(12, "byte-order mark 0x04030201: the trace was written on a machine of the other byte order; this trailsim "
                "reads traces of its own byte order only");
-    if (version != kTraceVersion)
-      fail(8, fmt::format("trace format version {}; this trailsim reads version {}", version, kTraceVersion));
+    if (version < kTraceOldestVersion || version > kTraceVersion)
+      fail(8, fmt::format("trace format version {}; this trailsim reads versions {} to {}", version,
+                          kTraceOldestVersion, kTraceVersion));
+    this->version = version;
+    entry_bytes = version >= 2 ? kIndexEntryBytes : kIndexEntryBytesV1;
     if (bom != kByteOrderMark) fail(12, fmt::format("bad byte-order mark 0x{:08x}, expected 0x01020304 (corrupt file)", bom));
     const uint64_t hlen = get<uint32_t>(p.data() + 16);
     if (hlen > kMaxHeaderBytes)
@@ -573,9 +602,9 @@ struct TraceReader::Impl {
     if (std::memcmp(ib.data(), kIndexMagic, 4) != 0)
       fail(index_offset, fmt::format("expected the index (\"INDX\"), found \"{}\" (corrupt file)", printable(ib.data(), 4)));
     const uint64_t n = get<uint64_t>(ib.data() + 4);
-    if (n > index_bytes / kIndexEntryBytes || kIndexFixed + n * kIndexEntryBytes != index_bytes)
+    if (n > index_bytes / entry_bytes || kIndexFixed + n * entry_bytes != index_bytes)
       fail(index_offset + 4, fmt::format("an index of {} chunks needs {} bytes; {} are there (corrupt file)", n,
-                                         n <= size ? std::to_string(kIndexFixed + n * kIndexEntryBytes) : "more", index_bytes));
+                                         n <= size ? std::to_string(kIndexFixed + n * entry_bytes) : "more", index_bytes));
     const uint32_t istored = get<uint32_t>(ib.data() + index_bytes - 4);
     const uint32_t icomputed = crc_of(ib.data(), index_bytes - 4);
     if (istored != icomputed)
@@ -585,7 +614,7 @@ struct TraceReader::Impl {
     uint64_t expect_off = header_end, expect_ray = 0;
     chunks.resize(n);
     for (uint64_t i = 0; i < n; ++i) {
-      const unsigned char* e = ib.data() + 12 + i * kIndexEntryBytes;
+      const unsigned char* e = ib.data() + 12 + i * entry_bytes;
       TraceChunkInfo& c = chunks[i];
       c.file_offset = get<uint64_t>(e);
       c.first_ray = get<uint64_t>(e + 8);
@@ -593,7 +622,21 @@ struct TraceReader::Impl {
       c.event_count = get<uint64_t>(e + 20);
       c.raw_bytes = get<uint64_t>(e + 28);
       c.compressed_bytes = get<uint64_t>(e + 36);
-      const uint64_t at = index_offset + 12 + i * kIndexEntryBytes;
+      const uint64_t at = index_offset + 12 + i * entry_bytes;
+      if (version >= 2) {
+        c.has_pixels = true;
+        c.x_min = get<uint32_t>(e + 44);
+        c.x_max = get<uint32_t>(e + 48);
+        c.x_sum = get<uint64_t>(e + 52);
+        c.y_sum = get<uint64_t>(e + 60);
+        const uint64_t w = header.width;
+        // Columns within the image and sums they can make; read_chunk checks
+        // them against the rays exactly.
+        if (c.x_min > c.x_max || (w && c.x_max >= w) || (!w && (c.x_max || c.x_sum || c.y_sum)) ||
+            c.x_sum > uint64_t(c.ray_count) * c.x_max || c.x_sum < uint64_t(c.ray_count) * c.x_min)
+          fail(at + 44, fmt::format("index entry {}: pixel columns {}..{} summing to {} over {} rays do not fit an "
+                                    "image {} wide (corrupt file)", i, c.x_min, c.x_max, c.x_sum, c.ray_count, w));
+      }
       if (c.file_offset != expect_off)
         fail(at, fmt::format("index entry {} puts chunk {} at byte {}; the previous chunk ends at byte {}", i, i,
                              c.file_offset, expect_off));
@@ -649,6 +692,67 @@ uint64_t TraceReader::file_bytes() const { return impl_->size; }
 uint64_t TraceReader::raw_bytes() const { return impl_->raw; }
 uint64_t TraceReader::event_count() const { return impl_->events; }
 const std::string& TraceReader::path() const { return impl_->path; }
+
+namespace {
+// The chunk's rays against the image part of its index entry (version 2).
+void check_pixel_stats(const TraceChunkInfo& c, std::span<const RayRecord> rays, uint32_t width, const std::string& where) {
+  if (!c.has_pixels) return;
+  TraceChunkInfo got;
+  chunk_pixel_stats(rays, width, got);
+  if (got.x_min != c.x_min || got.x_max != c.x_max || got.x_sum != c.x_sum || got.y_sum != c.y_sum)
+    throw UserError(fmt::format("{}: the index says its rays' pixels lie in columns {}..{} (column sum {}, row sum {}); "
+                                "the rays say {}..{} ({}, {}): the file is corrupt",
+                                where, c.x_min, c.x_max, c.x_sum, c.y_sum, got.x_min, got.x_max, got.x_sum, got.y_sum));
+}
+}  // namespace
+
+void TraceReader::read_chunk_rays(std::size_t i, std::vector<RayRecord>& out) const {
+  const Impl& m = *impl_;
+  const TraceChunkInfo& c = chunk_info(i);
+  const std::string where = fmt::format("{}: chunk {} at byte {}", m.path, i, c.file_offset);
+  thread_local std::vector<unsigned char> buf;
+  // The compressed bytes are read in steps as the decompressor needs them:
+  // the ray records are the payload's first bytes, so most of a chunk is
+  // never read.
+  const uint64_t total = kChunkHeaderBytes + c.compressed_bytes;
+  uint64_t have = std::min<uint64_t>(total, kChunkHeaderBytes + (64u << 10));
+  m.read_into(c.file_offset, have, buf);
+  if (std::memcmp(buf.data(), kChunkMagic, 4) != 0)
+    throw UserError(fmt::format("{}: expected \"CHNK\", found \"{}\" (corrupt file)", where, printable(buf.data(), 4)));
+  if (get<uint64_t>(buf.data() + 4) != c.first_ray || get<uint32_t>(buf.data() + 12) != c.ray_count ||
+      get<uint64_t>(buf.data() + 16) != c.event_count || get<uint64_t>(buf.data() + 32) != c.compressed_bytes)
+    throw UserError(fmt::format("{}: the chunk header disagrees with the index: the file is corrupt", where));
+  out.resize(c.ray_count);
+  struct Deleter {
+    void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
+  };
+  thread_local std::unique_ptr<ZSTD_DCtx, Deleter> dctx(ZSTD_createDCtx());
+  if (!dctx) throw UserError(fmt::format("{}: cannot make a zstd decompression context (out of memory?)", where));
+  ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
+  ZSTD_outBuffer o{out.data(), out.size() * sizeof(RayRecord), 0};
+  ZSTD_inBuffer in{buf.data() + kChunkHeaderBytes, have - kChunkHeaderBytes, 0};
+  uint64_t pos = have;  // the chunk's next byte not yet read
+  while (o.pos < o.size) {
+    const std::size_t ret = ZSTD_decompressStream(dctx.get(), &o, &in);
+    if (ZSTD_isError(ret)) throw UserError(fmt::format("{}: decompression failed: {}", where, ZSTD_getErrorName(ret)));
+    if (o.pos == o.size) break;
+    if (ret == 0) throw UserError(fmt::format("{}: decompression failed: the frame ends inside the ray records", where));
+    if (in.pos == in.size) {
+      if (pos == total)
+        throw UserError(fmt::format("{}: decompression failed: the chunk ends inside the ray records", where));
+      const uint64_t more = std::min<uint64_t>(total - pos, std::max<uint64_t>(64u << 10, pos));
+      m.read_into(c.file_offset + pos, more, buf);
+      in = ZSTD_inBuffer{buf.data(), more, 0};
+      pos += more;
+    }
+  }
+  uint64_t sum = 0;
+  for (const RayRecord& r : out) sum += r.event_count;
+  if (sum != c.event_count)
+    throw UserError(fmt::format("{}: the rays' event counts add up to {}, the chunk holds {} events", where, sum,
+                                c.event_count));
+  check_pixel_stats(c, out, m.header.width, where);
+}
 
 void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
   const Impl& m = *impl_;
@@ -722,6 +826,7 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
     throw UserError(fmt::format("{}: the rays' event counts add up to {}, the chunk holds {} events", where, total,
                                 c.event_count));
   }
+  check_pixel_stats(c, out.rays, m.header.width, where);
   // Every event's kind in range: one branch-free pass, then a search only
   // when it fails.
   bool bad = false;

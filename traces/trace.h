@@ -16,7 +16,11 @@
 
 namespace ts {
 
-inline constexpr uint32_t kTraceVersion = 1;
+/// The version this trailsim writes. Version 2 added, per chunk in the
+/// index, where its rays lie in the image (FORMAT.md); version 1 files are
+/// still read (their chunks say nothing of the image).
+inline constexpr uint32_t kTraceVersion = 2;
+inline constexpr uint32_t kTraceOldestVersion = 1;
 
 /// Everything a reader needs to know about how a trace was taken. Stored as
 /// a JSON object inside the binary header (FORMAT.md).
@@ -74,7 +78,7 @@ static_assert(std::is_trivially_copyable_v<RayRecord>);
 /// a failed capture leaves nothing under `path`.
 class TraceWriter {
  public:
-  TraceWriter(const std::string& path, const TraceHeader& header, uint32_t rays_per_chunk = 4096,
+  TraceWriter(const std::string& path, const TraceHeader& header, uint32_t rays_per_chunk = 1024,
               int zstd_level = 3);
   ~TraceWriter();
   TraceWriter(const TraceWriter&) = delete;
@@ -112,7 +116,17 @@ struct TraceChunkInfo {
   uint32_t ray_count = 0;
   uint64_t event_count = 0;
   uint64_t raw_bytes = 0, compressed_bytes = 0;
+  /// Version 2 on: where the chunk's rays lie in the image (columns and rows
+  /// of their pixels, with the header's width; all 0 when it is 0), so that a
+  /// sample can be planned without reading the chunks.
+  bool has_pixels = false;
+  uint32_t x_min = 0, x_max = 0;          ///< smallest and largest pixel column
+  uint64_t x_sum = 0, y_sum = 0;          ///< sums of the pixel columns and rows
 };
+
+/// The image part of a chunk's index entry, from its ray records (what the
+/// writer stores and the reader checks).
+void chunk_pixel_stats(std::span<const RayRecord> rays, uint32_t width, TraceChunkInfo& info);
 
 /// Reads a trace. Every problem (wrong magic, version or byte order, a
 /// truncated or corrupt chunk, a bad checksum) throws UserError naming the
@@ -127,6 +141,13 @@ class TraceReader {
   const TraceChunkInfo& chunk_info(std::size_t i) const;
   /// Decompresses and checks chunk i (seek: any order).
   void read_chunk(std::size_t i, TraceChunk& out) const;
+  /// The ray records of chunk i only (they come first in its payload): the
+  /// frame is decompressed only as far as they go, so this costs a small
+  /// part of read_chunk. The chunk's checksum covers bytes not read here and
+  /// is not checked; the records are checked against the index (their event
+  /// counts must add up to the chunk's). For planning a sample; read_chunk
+  /// checks the chunks whose events are used.
+  void read_chunk_rays(std::size_t i, std::vector<RayRecord>& out) const;
   uint64_t file_bytes() const;
   uint64_t raw_bytes() const;  ///< sum of the chunks' uncompressed sizes
   uint64_t event_count() const;  ///< sum of the chunks' event counts

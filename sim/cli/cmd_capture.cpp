@@ -62,7 +62,7 @@ void register_capture(CLI::App& app) {
     std::string blocks = "uncle,grand_uncle,postponed";
     std::string device = "cpu";
     std::string out;
-    uint32_t chunk_rays = 4096;
+    uint32_t chunk_rays = 1024;
     uint32_t max_events = 1u << 22;
     unsigned threads = 0;
     int level = 3;
