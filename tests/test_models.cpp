@@ -3,6 +3,7 @@
 // cycle model's answer, and --target-error stops below its target.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
@@ -33,16 +35,27 @@ nlohmann::json replay(const std::string& trace, const std::string& extra) {
   return nlohmann::json::parse(run("replay " + trace + " --json --quiet " + extra));
 }
 
+// The captures of this file, removed when the tests end.
+struct Captures {
+  std::map<std::string, std::string> paths;
+  ~Captures() {
+    for (const auto& [key, path] : paths) std::filesystem::remove(path);
+  }
+};
+
 // One capture per (method, rays), shared by the tests of this file.
 const std::string& trace(const std::string& method, const std::string& rays, const std::string& size) {
-  static std::map<std::string, std::string> made;
+  static Captures captures;
+  auto& made = captures.paths;
   const std::string key = method + "-" + rays + "-" + size;
   auto& path = made[key];
   if (path.empty()) {
     path = (std::filesystem::temp_directory_path() /
             ("trailsim_models_" + std::to_string(::getpid()) + "_" + key + ".trace"))
                .string();
-    const std::string wh = size == "small" ? "--width 48 --height 36" : "--width 128 --height 96";
+    const std::string wh = size == "small"  ? "--width 48 --height 36"
+                           : size == "wide" ? "--width 256 --height 48"
+                                            : "--width 128 --height 96";
     const std::string blocks = method == "hash" ? "--blocks uncle,grand_uncle,postponed" : "";
     // "conference": a real scene, from inside the room, 160x120.
     const std::string scene = size == "conference" ? std::string(TRAILSIM_SHARED_SCENES) +
@@ -94,16 +107,65 @@ TEST(Models, SampledIntervalCoversTheCycleModelOn19Of20SeedsOnConference) {
     GTEST_SKIP() << "skipped: " << TRAILSIM_SHARED_SCENES << "/conference.glb is not there";
   const std::string t = trace("hash", "diffuse", "conference");
   const double truth = replay(t, "--model cycle")["cycles_per_ray"].get<double>();
-  int covered = 0;
-  double worst = 0;
-  for (int seed = 1; seed <= 20; ++seed) {
-    const auto s = replay(t, "--model sampled --units 16 --unit-rays 128 --sample-seed " + std::to_string(seed));
-    const double lo = s["interval"][0].get<double>(), hi = s["interval"][1].get<double>();
-    if (lo <= truth && truth <= hi) ++covered;
-    worst = std::max(worst, std::abs(s["cycles_per_ray"].get<double>() / truth - 1));
-    EXPECT_LT(s["rays_detailed"].get<double>(), s["rays"].get<double>()) << "the sample must be a sample";
+  for (const std::string order : {"image", "trace"}) {
+    int covered = 0;
+    double worst = 0;
+    for (int seed = 1; seed <= 20; ++seed) {
+      const auto s = replay(t, "--model sampled --units 16 --unit-rays 128 --sample-order " + order + " --sample-seed " +
+                                   std::to_string(seed));
+      const double lo = s["interval"][0].get<double>(), hi = s["interval"][1].get<double>();
+      if (lo <= truth && truth <= hi) ++covered;
+      worst = std::max(worst, std::abs(s["cycles_per_ray"].get<double>() / truth - 1));
+      EXPECT_LT(s["rays_detailed"].get<double>(), s["rays"].get<double>()) << "the sample must be a sample";
+      EXPECT_EQ(s["sample_order"], order);
+      EXPECT_GE(s["sample_bands"].get<int>(), 1);
+      EXPECT_EQ(s["unit_samples"].size(), s["units"].get<size_t>());
+    }
+    EXPECT_GE(covered, 19) << order << " order; cycle model: " << truth << " cycles/ray; largest error " << worst;
   }
-  EXPECT_GE(covered, 19) << "cycle model: " << truth << " cycles/ray; largest error " << worst;
+}
+
+// Image order on a primary trace 256 pixels wide with places of 64 rays
+// (a quarter row each): four column bands, taken down the first, up the
+// second, and so on, so that neighbouring strata lie one above the other.
+TEST(Models, ImageOrderTakesColumnBandsInTurn) {
+  const std::string t = trace("stack", "primary", "wide");
+  const auto s = replay(t, "--model sampled --units 100000 --unit-rays 64 --warmup-rays 32");
+  ASSERT_EQ(s["sample_bands"].get<int>(), 4);
+  std::vector<std::pair<uint64_t, std::pair<double, double>>> by_rank;
+  for (const auto& u : s["unit_samples"])
+    if (!u.value("last", false))
+      by_rank.push_back({u["stratum_rank"].get<uint64_t>(), {u["mean_pixel"][0].get<double>(), u["mean_pixel"][1].get<double>()}});
+  std::sort(by_rank.begin(), by_rank.end());
+  ASSERT_EQ(by_rank.size(), 256u * 48 / 64 - 1);
+  for (std::size_t i = 0; i < by_rank.size(); ++i) {
+    const int band = static_cast<int>(by_rank[i].second.first / 64);
+    EXPECT_EQ(band, static_cast<int>(i * 4 / (by_rank.size() + 1))) << "rank " << i;
+    if (i > 0 && band == static_cast<int>(by_rank[i - 1].second.first / 64)) {
+      const double dy = by_rank[i].second.second - by_rank[i - 1].second.second;
+      EXPECT_EQ(dy, band % 2 == 0 ? 1.0 : -1.0) << "rank " << i << ": down even bands, up odd ones";
+    }
+  }
+}
+
+// The same inputs and seed give the same estimate, in either order, and the
+// sample plan is read from the ray records without changing what is measured:
+// with every place in the sample the two orders measure the same units.
+TEST(Models, SampledIsDeterministicAndBothOrdersMeasureTheSameUnits) {
+  const std::string t = trace("hash", "diffuse", "large");
+  const auto a = replay(t, "--model sampled --units 8 --unit-rays 64 --warmup-rays 32 --sample-seed 3");
+  const auto b = replay(t, "--model sampled --units 8 --unit-rays 64 --warmup-rays 32 --sample-seed 3");
+  EXPECT_EQ(a["cycles_per_ray"], b["cycles_per_ray"]);
+  EXPECT_EQ(a["unit_samples"], b["unit_samples"]);
+  const auto all_image = replay(t, "--model sampled --units 100000 --unit-rays 64 --warmup-rays 32 --sample-order image");
+  const auto all_trace = replay(t, "--model sampled --units 100000 --unit-rays 64 --warmup-rays 32 --sample-order trace");
+  EXPECT_EQ(all_image["error_bound"].get<double>(), 0.0);
+  std::map<uint64_t, double> by_place;
+  for (const auto& u : all_trace["unit_samples"]) by_place[u["place"].get<uint64_t>()] = u["cycles"].get<double>();
+  ASSERT_EQ(all_image["unit_samples"].size(), by_place.size());
+  for (const auto& u : all_image["unit_samples"]) EXPECT_EQ(u["cycles"].get<double>(), by_place.at(u["place"].get<uint64_t>()));
+  EXPECT_NEAR(all_image["cycles_per_ray"].get<double>(), all_trace["cycles_per_ray"].get<double>(),
+              1e-9 * all_trace["cycles_per_ray"].get<double>());
 }
 
 // --heatmap: the OpenEXR file holds the three channels, and each channel

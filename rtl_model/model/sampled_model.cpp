@@ -45,7 +45,7 @@ class TraceStore final : public RayStore {
     for (const auto& [i, c] : cache_)
       if (i == lo) return c;
     std::shared_ptr<TraceChunk> c;
-    if (cache_.size() >= 4) {
+    if (cache_.size() >= 8) {
       // Reuse the oldest chunk's buffers when no source holds it: decoding
       // into pages already mapped is most of what a unit's read costs.
       if (cache_.front().second.use_count() == 1) c = std::const_pointer_cast<TraceChunk>(cache_.front().second);
@@ -62,6 +62,41 @@ class TraceStore final : public RayStore {
       const uint64_t end = std::min<uint64_t>(e, c->first_ray + c->rays.size());
       for (; r < end; ++r) f(c->events_of(r - c->first_ray));
     }
+  }
+  void records(const std::function<void(uint64_t, std::span<const RayRecord>)>& f) const override {
+    std::vector<RayRecord> recs;
+    for (std::size_t i = 0; i < r_.chunk_count(); ++i) {
+      r_.read_chunk_rays(i, recs);
+      f(r_.chunk_info(i).first_ray, recs);
+    }
+  }
+  std::vector<PlacePixels> place_pixels(uint64_t U, uint64_t places, uint32_t width) const override {
+    // The records are read when the index cannot say: a version-1 trace, or
+    // chunks longer than a place (their columns would be the places').
+    for (std::size_t i = 0; i < r_.chunk_count(); ++i)
+      if (!r_.chunk_info(i).has_pixels || (r_.chunk_info(i).ray_count > U && i + 1 < r_.chunk_count()))
+        return RayStore::place_pixels(U, places, width);
+    std::vector<PlacePixels> out(places);
+    if (width == 0 || places == 0) return out;
+    for (std::size_t i = 0; i < r_.chunk_count(); ++i) {
+      const TraceChunkInfo& c = r_.chunk_info(i);
+      const uint64_t end = c.first_ray + c.ray_count;
+      for (uint64_t p = std::min(places - 1, c.first_ray / U);; ++p) {
+        const uint64_t pb = p * U, pe = p == places - 1 ? ~0ull : pb + U;
+        const uint64_t lo = std::max(pb, c.first_ray), hi = std::min(pe, end);
+        if (hi > lo) {
+          const double share = double(hi - lo) / double(c.ray_count);
+          PlacePixels& q = out[p];
+          q.x_sum += share * double(c.x_sum);
+          q.y_sum += share * double(c.y_sum);
+          q.rays += double(hi - lo);
+          q.x_min = std::min(q.x_min, c.x_min);
+          q.x_max = std::max(q.x_max, c.x_max);
+        }
+        if (pe >= end || p == places - 1) break;
+      }
+    }
+    return out;
   }
   uint64_t events_in(uint64_t b, uint64_t e) const override {
     uint64_t sum = 0;
@@ -121,6 +156,7 @@ class MemoryStore final : public RayStore {
   void visit(uint64_t b, uint64_t e, const std::function<void(std::span<const Event>)>& f) const override {
     for (uint64_t i = b; i < e && i < recs_.size(); ++i) f({events_.data() + offsets_[i], events_.data() + offsets_[i + 1]});
   }
+  void records(const std::function<void(uint64_t, std::span<const RayRecord>)>& f) const override { f(0, recs_); }
   uint64_t events_in(uint64_t b, uint64_t e) const override {
     e = std::min<uint64_t>(e, recs_.size());
     return b < e ? offsets_[e] - offsets_[b] : 0;
@@ -139,6 +175,23 @@ class MemoryStore final : public RayStore {
 };
 
 }  // namespace
+
+std::vector<RayStore::PlacePixels> RayStore::place_pixels(uint64_t U, uint64_t places, uint32_t width) const {
+  std::vector<PlacePixels> out(places);
+  if (width == 0 || places == 0) return out;
+  records([&](uint64_t first, std::span<const RayRecord> recs) {
+    for (std::size_t i = 0; i < recs.size(); ++i) {
+      PlacePixels& p = out[std::min(places - 1, (first + i) / U)];
+      const uint32_t x = recs[i].pixel % width;
+      p.x_sum += double(x);
+      p.y_sum += double(recs[i].pixel / width);
+      p.rays += 1;
+      p.x_min = std::min(p.x_min, x);
+      p.x_max = std::max(p.x_max, x);
+    }
+  });
+  return out;
+}
 
 std::unique_ptr<RayStore> trace_ray_store(const TraceReader& reader) { return std::make_unique<TraceStore>(reader); }
 std::unique_ptr<RayStore> memory_ray_store(RaySource& source) { return std::make_unique<MemoryStore>(source); }
@@ -189,7 +242,15 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
     double cycles = 0;  // y: the unit's cycles
     double events = 0;  // x: its events
   };
-  std::map<uint64_t, UnitResult> unit_cpr;  // place -> result, the sampled places
+  // What the sample is planned from: where each place lies in the image
+  // (from a version-2 trace's index, or the ray records), not its events.
+  if (opt_.order != "image" && opt_.order != "trace")
+    throw UserError(fmt::format("sampled model: unknown sample order \"{}\" (image or trace)", opt_.order));
+  const uint64_t img_w = header.width, img_h = header.height;
+  const bool by_image = opt_.order == "image" && img_w > 0 && img_h > 0;
+  const std::vector<RayStore::PlacePixels> pix =
+      by_image ? store->place_pixels(U, places, static_cast<uint32_t>(img_w)) : std::vector<RayStore::PlacePixels>(places);
+  std::map<uint64_t, UnitResult> unit_cpr;  // rank in `order` -> result, the sampled places
   uint64_t detailed = 0;
   std::vector<RayTiming> timings;
   RunOptions cycle_opt;  // no progress lines per unit
@@ -229,11 +290,40 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
       }
       y = double(lat) / occupancy;
     }
-    const uint64_t events = store->events_in(b, e);
-    return {y, double(events)};
+    return {y, double(store->events_in(b, e))};
   };
   const UnitResult tail = places > 1 ? measure(last) : UnitResult{};
   const uint64_t pool = places > 1 ? last : 1;  // places the sample is drawn from
+  // The pool's places in the order the strata cut. In trace order a
+  // stratum is a stripe of rows, and when a place is narrower than a row it
+  // mixes the image's columns, which cost differently. In image order the
+  // image is cut into column bands as wide as a place (the median span of
+  // the places' columns) and the places are taken band by band, down one
+  // band and up the next: neighbouring places then lie one above the other,
+  // and a stratum is a compact patch. With places a row wide or wider there
+  // is one band, and image order is trace order.
+  std::vector<uint64_t> order(pool);
+  for (uint64_t q = 0; q < pool; ++q) order[q] = q;
+  uint64_t bands = 1;
+  if (by_image && places > 1) {
+    std::vector<uint32_t> span;
+    for (uint64_t q = 0; q < pool; ++q)
+      if (pix[q].rays > 0) span.push_back(pix[q].x_max - pix[q].x_min + 1);
+    if (!span.empty()) {
+      std::nth_element(span.begin(), span.begin() + span.size() / 2, span.end());
+      bands = std::clamp<uint64_t>((img_w + span[span.size() / 2] / 2) / span[span.size() / 2], 1, img_w);
+    }
+  }
+  if (bands > 1) {
+    std::vector<std::pair<uint64_t, double>> key(pool);  // (band, signed row)
+    for (uint64_t q = 0; q < pool; ++q) {
+      const double k = pix[q].rays > 0 ? 1.0 / pix[q].rays : 0.0;
+      const uint64_t band = std::min<uint64_t>(bands - 1, static_cast<uint64_t>(pix[q].x_sum * k * double(bands) / double(img_w)));
+      const double row = pix[q].y_sum * k + pix[q].x_sum * k / double(img_w);  // ties: left to right
+      key[q] = {band, band % 2 == 0 ? row : -row};
+    }
+    std::stable_sort(order.begin(), order.end(), [&key](uint64_t a, uint64_t b) { return key[a] < key[b]; });
+  }
   // Stratified random sample: the pool is cut into `units` equal strata and
   // one place drawn at random in each (from the seed). Not a systematic
   // sample: rays come in pixel order, so cycles per event repeats with the
@@ -254,7 +344,7 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   std::string note;
   for (;;) {
     for (uint64_t p : picks)
-      if (!unit_cpr.count(p)) unit_cpr[p] = measure(p);
+      if (!unit_cpr.count(p)) unit_cpr[p] = measure(order[p]);
     const uint64_t m = unit_cpr.size();
     double sy = 0, sx = 0;
     for (const auto& [p, r] : unit_cpr) {
@@ -321,9 +411,29 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   j["interval"] = {mean - half, mean + half};
   j["rays_detailed"] = detailed;
   j["units"] = unit_cpr.size() + (places > 1 ? 1 : 0);
+  {
+    // Every measured unit: where it lies, its cycles and its events (the
+    // last place, always measured, is marked), for a reader who wants to
+    // see the spread the interval comes from.
+    nlohmann::json us = nlohmann::json::array();
+    auto pixel = [&](uint64_t place) {
+      const double k = pix[place].rays > 0 ? 1.0 / pix[place].rays : 0.0;
+      return nlohmann::json::array({pix[place].x_sum * k, pix[place].y_sum * k});
+    };
+    for (const auto& [rank, r] : unit_cpr)
+      us.push_back({{"place", order[rank]}, {"stratum_rank", rank}, {"first_ray", order[rank] * U},
+                    {"mean_pixel", pixel(order[rank])}, {"cycles", r.cycles}, {"events", r.events}});
+    if (places > 1)
+      us.push_back({{"place", last}, {"first_ray", last * U}, {"mean_pixel", pixel(last)}, {"cycles", tail.cycles},
+                    {"events", tail.events}, {"last", true}});
+    j["unit_samples"] = std::move(us);
+  }
   j["estimator"] =
       "ratio to events: cycles per event on the sampled units (their latencies over the slots, Little's law) x the "
-      "other places' events, plus the last place (with the final drain), always measured";
+      "other places' events, plus the last place (with the final drain), always measured; one unit drawn at random "
+      "in each stratum";
+  j["sample_order"] = opt_.order;
+  j["sample_bands"] = bands;
   j["unit_rays"] = U;
   j["warmup_rays"] = W;
   j["tail_rays"] = T;

@@ -6,20 +6,27 @@
 // functionally (model/warm.h) and T tail rays after it (so its last rays finish among
 // others, not in an emptying unit). A unit's cycles follow from Little's law:
 // the sum of its rays' latencies over the slots of the table. The rays
-// between units are not simulated (only the units' neighbourhoods are read
-// from the trace). The last place of the grid, which holds the final drain,
-// is always measured and counted as it is.
+// between units are not simulated: their events are not even decoded, only
+// the ray records (each place's events and mean pixel, to plan the sample).
+// The last place of the grid, which holds the final drain, is always
+// measured and counted as it is. The other places are ordered band by band
+// over the image (column bands as wide as a place, serpentine) and cut into
+// equal strata, one unit drawn at random in each: a stratum is a compact
+// patch of the image, and cost per event varies smoothly over the image (in
+// trace order a stratum is a stripe of rows and mixes the image's columns).
 // The estimate is a ratio estimator (Cochran, Sampling Techniques, ch. 6):
 // cycles per event, measured on the units, times the events of the rest of
 // the trace (known from its index without reading it), per ray. Cycles per
 // event varies far less from unit to unit than cycles per ray does, since
 // the events are the work. The 95% confidence interval comes from Student's
-// t on the residuals y - R x; with a target error E it doubles the number of
-// units (new ones half way between the old) until the interval's relative
+// t on the residuals y - R x of neighbouring strata; with a target error E
+// it doubles the number of units (each stratum split in two) until the interval's relative
 // half-width is below E, or every ray is in a unit (then it says so).
 #include <functional>
 #include <memory>
 #include <span>
+#include <string>
+#include <vector>
 
 #include "rtl_model/model/model.h"
 #include "traces/trace.h"
@@ -40,6 +47,24 @@ class RayStore {
   virtual void visit(uint64_t begin, uint64_t end, const std::function<void(std::span<const Event>)>& f) const = 0;
   /// A source over rays [begin, end).
   virtual std::unique_ptr<RaySource> range(uint64_t begin, uint64_t end) const = 0;
+  /// Calls f with the records of all rays, in order, a run at a time (first
+  /// ray of the run, its records): their pixels and event counts, for
+  /// planning the sample. Over a trace file only the records are decoded,
+  /// not the events.
+  virtual void records(const std::function<void(uint64_t, std::span<const RayRecord>)>& f) const = 0;
+
+  /// Where the rays of each place (rays [p*U, p*U+U), the last place to the
+  /// end) lie in an image `width` wide: sums of their pixel columns and rows
+  /// over `rays` rays, and the columns they span.
+  struct PlacePixels {
+    double x_sum = 0, y_sum = 0, rays = 0;
+    uint32_t x_min = UINT32_MAX, x_max = 0;
+  };
+  /// From the ray records (exact); a trace of format version 2 whose chunks
+  /// are no longer than a place answers from its index without reading a
+  /// chunk (a place across chunks takes their columns, and their sums in
+  /// proportion to its rays in each).
+  virtual std::vector<PlacePixels> place_pixels(uint64_t unit_rays, uint64_t places, uint32_t width) const;
 };
 
 /// Over a trace file: chunks read (and checked) only where a unit needs them.
@@ -48,13 +73,18 @@ std::unique_ptr<RayStore> trace_ray_store(const TraceReader& reader);
 std::unique_ptr<RayStore> memory_ray_store(RaySource& source);
 
 struct SampleOptions {
-  uint32_t unit_rays = 256;      ///< U: rays measured per unit
+  uint32_t unit_rays = 1024;     ///< U: rays measured per unit
   uint32_t warmup_rays = 256;    ///< W: detailed warm-up rays before each unit
-  uint32_t tail_rays = 128;      ///< T: detailed rays after each unit, so its rays end among others
+  uint32_t tail_rays = 64;       ///< T: detailed rays after each unit, so its rays end among others
   uint32_t warm_rays = 2048;     ///< F: rays before the warm-up that only warm the caches (functional warming)
   uint32_t units = 16;           ///< starting number of units
   double target_error = 0;       ///< relative half-width at 95% to reach; 0: take `units` once
-  uint64_t seed = 1;             ///< phase of the systematic sample
+  uint64_t seed = 1;             ///< seed of the random place in each stratum
+  /// How places are ordered before the ordering is cut into strata:
+  /// "image" band by band over the image by each place's mean pixel, in
+  /// column bands as wide as a place (strata are compact patches of the
+  /// image, where rays cost alike); "trace" in trace order.
+  std::string order = "image";
 };
 
 class SampledModel final : public Model {

@@ -61,7 +61,13 @@ void register_replay(CLI::App& app) {
                 "add units until the 95% interval's relative half-width is below this (e.g. 0.01); 0: take --units once")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  g->add_option("--sample-seed", a->sample.seed, "seed of the sample's phase")->capture_default_str();
+  g->add_option("--sample-seed", a->sample.seed, "seed of the random place drawn in each stratum")->capture_default_str();
+  g->add_option("--sample-order", a->sample.order,
+                "how places are ordered before they are cut into strata: image (by mean pixel, down and up column "
+                "bands as wide as a place: strata are compact patches of the image) or trace (trace order: stripes "
+                "of rows)")
+      ->check(CLI::IsMember({"image", "trace"}))
+      ->capture_default_str();
   cmd->add_option("--heatmap", a->heatmap,
                   "write per-pixel cycles, nodes visited and hash lookups to this OpenEXR file (and FILE.f32 with "
                   "FILE.f32.json beside it for previews); cycle and functional models")
