@@ -49,11 +49,18 @@ def test_speed_accuracy_chart_from_table(tmp_path):
         {"scene": "default", "ray_type": "primary", "model": "functional", "setting": "default",
          "rays_per_second": 1e6, "rel_error": None},
     ]
+    table.append({"scene": "default", "ray_type": "primary", "model": "sampled", "setting": "1/16",
+                  "rays_per_second": 4e5, "rel_error": 0.01, "error_bound": 0.02})  # a second seed
     assert is_png(C.speed_accuracy_chart(table, tmp_path / "sa.png"))
-    pts = {(p["model"], p["setting"]): p for p in C.speed_accuracy_points(table)}
-    assert pts[("sampled", "1/16")]["rel_error"] == pytest.approx(0.03)
-    assert pts[("sampled", "1/16")]["rays_per_second"] == pytest.approx(2.5e5)
-    assert pts[("functional", "default")]["rel_error"] is None
+    pts = {(p["ray_type"], p["model"], p["setting"]): p for p in C.speed_accuracy_points(table)}
+    # One point per scene and ray type: the two primary runs together, the shadow run apart.
+    assert pts[("primary", "sampled", "1/16")]["n"] == 2
+    assert pts[("primary", "sampled", "1/16")]["rel_error"] == pytest.approx(0.025)
+    assert pts[("primary", "sampled", "1/16")]["max_rel_error"] == pytest.approx(0.04)
+    assert pts[("primary", "sampled", "1/16")]["rays_per_second"] == pytest.approx(3e5)
+    assert pts[("primary", "sampled", "1/16")]["error_bound"] == pytest.approx(0.04)
+    assert pts[("shadow", "sampled", "1/16")]["rel_error"] == pytest.approx(0.02)
+    assert pts[("primary", "functional", "default")]["rel_error"] is None
 
 
 def test_charts_without_data_say_not_available(tmp_path):

@@ -331,67 +331,103 @@ def relative_speed_chart(rel_rows: list[dict], out: str | Path) -> Path:
 
 
 def speed_accuracy_points(rows: list[dict]) -> list[dict]:
-    """One point per (model, setting): the mean relative error in cycles per
-    ray against the cycle model, the median simulated rays per host second,
-    and the mean error bound the model claims (None if it claims none)."""
-    groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    """One point per (scene, ray type, trace, model, setting), over its runs
+    (one per sample seed; rows without a trace name pool their traces): the mean and the largest relative error in
+    cycles per ray against the cycle model, the median simulated rays per
+    host second and speed-up over the cycle model, and the mean error bound
+    the model claims (None where it claims none)."""
+    groups: dict[tuple[str, str, str, str, str], list[dict]] = defaultdict(list)
     for r in rows:
-        groups[(str(r.get("model")), str(r.get("setting") or "default"))].append(r)
+        trace = Path(str(r["trace"])).name if r.get("trace") else ""
+        groups[(str(r.get("scene")), str(r.get("ray_type")), trace, str(r.get("model")),
+                str(r.get("setting") or "default"))].append(r)
+
+    def vals(rs, key, positive=False):
+        v = [S.number(r.get(key)) for r in rs]
+        return [x for x in v if x is not None and (not positive or x > 0)]
+
     pts = []
-    for (model, setting), rs in sorted(groups.items()):
-        errs = [S.number(r.get("rel_error")) for r in rs]
-        errs = [e for e in errs if e is not None]
-        speeds = [S.number(r.get("rays_per_second")) for r in rs]
-        speeds = [s for s in speeds if s is not None and s > 0]
-        bounds = [S.number(r.get("error_bound")) for r in rs]
-        bounds = [b for b in bounds if b is not None]
-        pts.append({"model": model, "setting": setting, "n": len(rs),
+    for (scene, ray_type, trace, model, setting), rs in sorted(groups.items()):
+        errs, speeds, bounds = vals(rs, "rel_error"), vals(rs, "rays_per_second", True), vals(rs, "error_bound")
+        ups, rays = vals(rs, "speedup_vs_cycle", True), vals(rs, "rays", True)
+        pts.append({"scene": scene, "ray_type": ray_type, "trace": trace, "rays": max(rays) if rays else None,
+                    "model": model, "setting": setting, "n": len(rs),
                     "rel_error": statistics.fmean(errs) if errs else None,
+                    "max_rel_error": max(errs) if errs else None,
                     "rays_per_second": statistics.median(speeds) if speeds else None,
+                    "speedup_vs_cycle": statistics.median(ups) if ups else None,
                     "error_bound": statistics.fmean(bounds) if bounds else None})
     return pts
 
 
 def speed_accuracy_chart(rows: list[dict], out: str | Path) -> Path:
-    """Speed against accuracy of the unit models: x the error in cycles per
-    ray against the cycle model (%), y simulated rays per host second (log).
-    Small dots: single traces; large markers: one per model and setting."""
-    fig, ax = plt.subplots(figsize=(7, 4.6))
-    ax.set_title("Speed against accuracy of the models")
+    """Speed against accuracy of the unit models, one panel per scene and ray
+    type: x the error in cycles per ray against the cycle model (%; the
+    marker at the mean over the runs, the bar out to the largest), y
+    simulated rays per host second (log); dotted, the error bound the model
+    claims (its 95% half-width)."""
     pts = [p for p in speed_accuracy_points(rows) if p["rel_error"] is not None and p["rays_per_second"]]
+    panels = sorted({(p["scene"], p["ray_type"], p["trace"]) for p in pts})
+    ncol = min(2, max(1, len(panels)))
+    nrow = max(1, (len(panels) + ncol - 1) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(7.2 * ncol, 4.8 * nrow), squeeze=False)
     if not pts:
-        not_available(ax, "error and speed of the models")
+        axes[0][0].set_title("Speed against accuracy of the models")
+        not_available(axes[0][0], "error and speed of the models")
         return _save(fig, out)
     models = sorted({p["model"] for p in pts})
-    bound_drawn = False
-    for mi, model in enumerate(models):
-        single = [r for r in rows if str(r.get("model")) == model and S.number(r.get("rel_error")) is not None
-                  and (S.number(r.get("rays_per_second")) or 0) > 0]
-        ax.scatter([100 * r["rel_error"] for r in single], [r["rays_per_second"] for r in single], s=10,
-                   color=_color(mi + 1), alpha=0.35)
-        for p in (p for p in pts if p["model"] == model):
-            ax.plot([100 * p["rel_error"]], [p["rays_per_second"]], "o", markersize=9, color=_color(mi + 1),
-                    label=f"{model}" + ("" if p["setting"] == "default" else f" ({p['setting']})"))
+    for k, (scene, ray_type, trace) in enumerate(panels):
+        ax = axes[k // ncol][k % ncol]
+        mine = [p for p in pts if (p["scene"], p["ray_type"], p["trace"]) == (scene, ray_type, trace)]
+        rays = max((p["rays"] or 0) for p in mine)
+        ax.set_title(f"{scene}, {ray_type} rays" + (f", {trace}" if trace else "") +
+                     (f", {rays:,.0f} rays" if rays else "") + ": speed against accuracy", fontsize=9)
+        bound_drawn = False
+        # The x range holds the sampled points and their bounds; a point
+        # further right (the functional model, 7-23% off) sits at the edge.
+        reach = [100 * max(p["max_rel_error"] or 0, p["error_bound"] or 0) for p in mine if p["model"] != "functional"]
+        right = max(2.0, 1.15 * max(reach)) if reach else None
+        ref = next((p for p in mine if p["model"] == "cycle"), None)
+        if ref is not None and ref["rays_per_second"]:
+            # The issue's target: 20 times the cycle model's speed, under 1% error.
+            ax.axhline(20 * ref["rays_per_second"], color="#999999", linestyle="--", linewidth=0.8)
+            ax.axvline(1.0, color="#999999", linestyle="--", linewidth=0.8)
+            ax.text(1.02, 20 * ref["rays_per_second"], " 20x the cycle model, 1% error", fontsize=7, color="#777777",
+                    va="bottom")
+        for p in mine:
+            c = _color(models.index(p["model"]) + 1)
+            x, y = 100 * p["rel_error"], p["rays_per_second"]
+            if right is not None and x > right:
+                ax.plot([right], [y], ">", markersize=8, color=c)
+                ax.annotate(f"{p['model']} {x:.1f}% ", (right, y), fontsize=7, ha="right", va="bottom")
+                continue
+            xmax = 100 * (p["max_rel_error"] if p["max_rel_error"] is not None else p["rel_error"])
+            ax.errorbar([x], [y], xerr=[[0], [max(0.0, xmax - x)]], fmt="o", markersize=7, color=c, capsize=3)
             if p["error_bound"] is not None:
-                # The bound the model claims on its error: a dotted line from 0 to it.
-                ax.hlines(p["rays_per_second"], 0, 100 * p["error_bound"], colors=_color(mi + 1), linestyles=":")
-                ax.plot([100 * p["error_bound"]], [p["rays_per_second"]], "|", markersize=14, color=_color(mi + 1))
+                ax.hlines(y, 0, 100 * p["error_bound"], colors=c, linestyles=":")
+                ax.plot([100 * p["error_bound"]], [y], "|", markersize=12, color=c)
                 bound_drawn = True
-            ax.annotate(f" {model}" + ("" if p["setting"] == "default" else f" {p['setting']}"),
-                        (100 * p["rel_error"], p["rays_per_second"]), fontsize=8)
+            label = p["model"] + ("" if p["setting"] in ("default", "reference") else f" {p['setting']}")
+            if p["speedup_vs_cycle"]:
+                label += f" ({p['speedup_vs_cycle']:.1f}x)"
+            ax.annotate(" " + label, (x, y), fontsize=7)
+        ax.set_yscale("log")
+        ax.set_xlabel("error in cycles per ray vs the cycle model (%): mean, bar to the largest")
+        ax.set_ylabel("simulated rays per host second")
+        ax.set_xlim(left=min(-0.2, ax.get_xlim()[0]))
+        if right is not None:
+            ax.set_xlim(right=right * 1.05)
+        ax.grid(True, which="both", alpha=0.3)
+        if bound_drawn:
+            ax.text(0.99, 0.02, "dotted: the 95% error bound the model claims", transform=ax.transAxes, ha="right",
+                    va="bottom", fontsize=7, color="#777777")
+    for k in range(len(panels), nrow * ncol):
+        axes[k // ncol][k % ncol].axis("off")
     missing = sorted({str(r.get("model")) for r in rows} - set(models))
     if missing:
-        ax.text(0.99, 0.02, "no cycles/ray to compare: " + ", ".join(missing), transform=ax.transAxes,
-                ha="right", va="bottom", fontsize=7, color="#777777")
-    if bound_drawn:
-        ax.text(0.99, 0.08, "dotted: the error bound the model claims", transform=ax.transAxes, ha="right",
-                va="bottom", fontsize=7, color="#777777")
-    ax.set_yscale("log")
-    ax.set_xlabel("error in cycles per ray vs the cycle model (%)")
-    ax.set_ylabel("simulated rays per host second")
-    ax.set_xlim(left=min(-0.5, ax.get_xlim()[0]))
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+        fig.text(0.99, 0.005, "no cycles/ray to compare: " + ", ".join(missing), ha="right", va="bottom", fontsize=7,
+                 color="#777777")
+    fig.tight_layout()
     return _save(fig, out)
 
 

@@ -209,10 +209,12 @@ def relative_speed_table(rel: list[dict]) -> str:
 
 def speed_accuracy_table(rows: list[dict]) -> str:
     pts = C.speed_accuracy_points(rows)
-    return table(["model", "setting", "traces", "mean error in cycles/ray", "claimed error bound",
-                  "median simulated rays/s"],
-                 ([esc(p["model"]), esc(p["setting"]), fmt_num(p["n"]), fmt_pct(p["rel_error"]),
-                   fmt_pct(p["error_bound"]), fmt_num(p["rays_per_second"])] for p in pts), left=2)
+    return table(["scene", "ray type", "model", "setting", "runs", "mean error in cycles/ray", "largest error",
+                  "claimed error bound", "median simulated rays/s"],
+                 ([esc(p["scene"] + (f" ({p['trace']})" if p["trace"] else "")), esc(p["ray_type"]), esc(p["model"]),
+                   esc(p["setting"]), fmt_num(p["n"]),
+                   fmt_pct(p["rel_error"]), fmt_pct(p["max_rel_error"]), fmt_pct(p["error_bound"]),
+                   fmt_num(p["rays_per_second"])] for p in pts), left=4)
 
 
 def checks_table(checks: list[dict]) -> str:

@@ -1,13 +1,17 @@
 """Speed against accuracy of the unit models, measured in one run.
 
 For each trace: the cycle model (the reference), the functional model, and
-the sampled model at several sample sizes and target errors. Each point's
-host time is the model's own `sim_seconds` (what it spent simulating, not
-process start-up); its error is |cycles per ray - cycle model's| / cycle
-model's. Writes speed_accuracy.csv, speed_accuracy.json and
-speed_accuracy.png into --out.
+the sampled model at several sample sizes and target errors, each with
+--seeds sample seeds (a sample's error is one draw; several show its spread).
+Each run's host time is the model's own CPU time (`sim_cpu_seconds`, else
+`sim_seconds`): what its thread spent simulating, not process start-up, and
+not lowered by other jobs on a loaded machine. Its error is |cycles per ray -
+cycle model's| / cycle model's. Writes into --out: speed_accuracy.csv and
+.json (one row per run), speed_accuracy_summary.csv (one row per scene, ray
+type, model and setting: mean and largest error, claimed bound, speed) and
+speed_accuracy.png (one panel per scene and ray type).
 
-    python -m trailsim_analysis speed-accuracy TRACE... [--out DIR]
+    python -m trailsim_analysis speed-accuracy TRACE... [--out DIR] [--seeds N]
 """
 from __future__ import annotations
 
@@ -20,18 +24,32 @@ from pathlib import Path
 
 from trailsim_analysis import charts
 from trailsim_analysis.main_job import find_trailsim
+from trailsim_analysis.sweep_tasks import atomic_write_json, replace_into
 
 # (setting name, extra replay arguments) of the sampled model: its default
-# unit, warm-up and cache warming (trailsim replay --help), more and more units.
+# unit (1024 rays), warm-up and cache warming (trailsim replay --help), more
+# and more units; then longer units; then target errors.
 SAMPLED_SETTINGS = [
-    ("units=8", ["--units", "8"]),
+    ("units=16", ["--units", "16"]),
     ("units=32", ["--units", "32"]),
+    ("units=64", ["--units", "64"]),
     ("units=128", ["--units", "128"]),
-    ("units=512", ["--units", "512"]),
-    ("target=5%", ["--target-error", "0.05", "--units", "8"]),
-    ("target=2%", ["--target-error", "0.02", "--units", "8"]),
-    ("target=1%", ["--target-error", "0.01", "--units", "8"]),
+    ("units=256", ["--units", "256"]),
+    # Fewer, longer units: the warm-up and cache warming of each is paid once.
+    ("units=64 of 2048 rays", ["--units", "64", "--unit-rays", "2048"]),
+    ("units=32 of 4096 rays", ["--units", "32", "--unit-rays", "4096"]),
+    ("target=2%", ["--target-error", "0.02", "--units", "16"]),
+    ("target=1%", ["--target-error", "0.01", "--units", "16"]),
 ]
+
+
+def host_seconds(j: dict) -> float:
+    """The model's CPU seconds (its own thread), else its wall seconds."""
+    for k in ("sim_cpu_seconds", "sim_seconds"):
+        v = j.get(k)
+        if isinstance(v, (int, float)) and v > 0:
+            return float(v)
+    return 1e-9
 
 
 def replay(trailsim: str, trace: str, model: str, extra: list[str]) -> dict:
@@ -42,27 +60,46 @@ def replay(trailsim: str, trace: str, model: str, extra: list[str]) -> dict:
     return json.loads(p.stdout)
 
 
-def measure(trailsim: str, trace: str) -> list[dict]:
+def measure(trailsim: str, trace: str, seeds: int = 3) -> list[dict]:
     ref = replay(trailsim, trace, "cycle", [])
     head = ref.get("trace", {})
     base = {"trace": trace, "scene": Path(str(head.get("scene", "?"))).name, "ray_type": head.get("ray_type"),
             "method": head.get("method"), "rays": ref["rays"]}
     truth = ref["cycles_per_ray"]
-    runs = [("cycle", "reference", ref), ("functional", "default", replay(trailsim, trace, "functional", []))]
+    ref_secs = host_seconds(ref)
+    runs = [("cycle", "reference", None, ref), ("functional", "default", None, replay(trailsim, trace, "functional", []))]
     for name, extra in SAMPLED_SETTINGS:
-        runs.append(("sampled", name, replay(trailsim, trace, "sampled", extra)))
+        for seed in range(1, seeds + 1):
+            runs.append(("sampled", name, seed, replay(trailsim, trace, "sampled", [*extra, "--sample-seed", str(seed)])))
     rows = []
-    for model, setting, j in runs:
-        secs = max(float(j.get("sim_seconds", 0.0)), 1e-9)
-        rows.append({**base, "model": model, "setting": setting, "cycles_per_ray": j["cycles_per_ray"],
+    for model, setting, seed, j in runs:
+        secs = host_seconds(j)
+        rows.append({**base, "model": model, "setting": setting, "seed": seed, "cycles_per_ray": j["cycles_per_ray"],
                      "reference_cycles_per_ray": truth, "rel_error": abs(j["cycles_per_ray"] - truth) / truth,
+                     "signed_error": (j["cycles_per_ray"] - truth) / truth,
                      "error_bound": j.get("error_bound"), "rays_detailed": j.get("rays_detailed"),
-                     "sim_seconds": secs, "rays_per_second": ref["rays"] / secs,
-                     "speedup_vs_cycle": float(ref.get("sim_seconds", secs)) / secs})
-        print(f"speed-accuracy: {base['scene']} {base['ray_type']} {model} {setting}: "
-              f"{rows[-1]['cycles_per_ray']:.2f} cycles/ray, error {100 * rows[-1]['rel_error']:.2f}%, "
-              f"{rows[-1]['speedup_vs_cycle']:.1f}x the cycle model's speed", file=sys.stderr)
+                     "units": j.get("units"), "host_seconds": secs, "rays_per_second": ref["rays"] / secs,
+                     "speedup_vs_cycle": ref_secs / secs})
+        r = rows[-1]
+        bound = f", bound {100 * r['error_bound']:.2f}%" if isinstance(r["error_bound"], (int, float)) else ""
+        print(f"speed-accuracy: {base['scene']} {base['ray_type']} {model} {setting}"
+              f"{'' if seed is None else f' seed {seed}'}: {r['cycles_per_ray']:.2f} cycles/ray, "
+              f"error {100 * r['signed_error']:+.2f}%{bound}, {r['speedup_vs_cycle']:.1f}x the cycle model's speed",
+              file=sys.stderr)
     return rows
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """rows to PATH, all or nothing (sweep_tasks.replace_into)."""
+    keys = list(rows[0].keys()) if rows else []
+
+    def write(tmp):
+        with open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=keys)
+            w.writeheader()
+            w.writerows(rows)
+
+    replace_into(path, write, shareable=True)
 
 
 def main(argv: list[str]) -> int:
@@ -70,24 +107,21 @@ def main(argv: list[str]) -> int:
     ap.add_argument("traces", nargs="+", help="trace files (trailsim capture)")
     ap.add_argument("--out", default="speed-accuracy", help="output folder")
     ap.add_argument("--trailsim", help="trailsim binary")
+    ap.add_argument("--seeds", type=int, default=3, help="sample seeds per sampled setting (default 3)")
     a = ap.parse_args(argv)
+    if a.seeds < 1:
+        ap.error("--seeds must be at least 1")
     trailsim = str(find_trailsim(a.trailsim))
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for t in a.traces:
-        rows += measure(trailsim, t)
-    keys = list(rows[0].keys())
-    tmp = out / ".speed_accuracy.csv.tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
-    tmp.replace(out / "speed_accuracy.csv")
-    tmpj = out / ".speed_accuracy.json.tmp"
-    tmpj.write_text(json.dumps(rows, indent=1))
-    tmpj.replace(out / "speed_accuracy.json")
+        rows += measure(trailsim, t, a.seeds)
+    write_csv(out / "speed_accuracy.csv", rows)
+    write_csv(out / "speed_accuracy_summary.csv", charts.speed_accuracy_points(rows))
+    atomic_write_json(out / "speed_accuracy.json", rows)
     png = charts.speed_accuracy_chart(rows, out / "speed_accuracy.png")
     print(out / "speed_accuracy.csv")
+    print(out / "speed_accuracy_summary.csv")
     print(png)
     return 0
