@@ -55,10 +55,14 @@ class Queue {
     buf_[i].v = v;
     buf_[i].visible = now + 1;
     ++size_;
-    if (consumer_wake_ && *consumer_wake_ > now + 1) *consumer_wake_ = now + 1;
+    // Lowered without a branch on whether it lowers (data: the host would
+    // mispredict it); whether there is a consumer never changes.
+    if (consumer_wake_) *consumer_wake_ = std::min(*consumer_wake_, now + 1);
   }
   /// An entry the consumer may take in cycle `now`.
-  bool can_pop(uint64_t now) const { return size_ != 0 && buf_[head_].visible <= now; }
+  /// (Both tests without a branch between them: buf_[head_] is always there,
+  /// and a stale entry of an empty queue is masked by the size.)
+  bool can_pop(uint64_t now) const { return (size_ != 0) & (buf_[head_].visible <= now); }
   const T& front() const { return buf_[head_].v; }
   T pop(uint64_t now) {
     TS_QUEUE_ASSERT(can_pop(now), "pop from an empty queue");
@@ -73,9 +77,10 @@ class Queue {
       pops_ = 0;
     }
     ++pops_;
-    if (was_full)
-      for (uint32_t k = 0; k < producers_; ++k)
-        if (*producer_wake_[k] > now + 1) *producer_wake_[k] = now + 1;
+    // Every producer's entry lowered to now + 1 when the queue was full,
+    // else left (min with kNever), without a branch on was_full.
+    const uint64_t wake = was_full ? now + 1 : std::numeric_limits<uint64_t>::max();
+    for (uint32_t k = 0; k < producers_; ++k) *producer_wake_[k] = std::min(*producer_wake_[k], wake);
     return v;
   }
   /// The cycle the head becomes visible; kNever-like max when empty.

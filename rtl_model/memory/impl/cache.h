@@ -41,8 +41,14 @@ class Cache {
     const uint64_t base = set_base(line);
     const uint64_t* t = &tags_[base];
     uint32_t slot = kMiss;
-    if (ways_ == 4) {  // the default shape, unrolled
-      for (uint32_t w = 0; w < 4; ++w) slot = t[w] == line ? static_cast<uint32_t>(base + w) : slot;
+    if (ways_ == 4) {
+      // The default shape, unrolled, and selected with masks: the compiler
+      // turned the conditional form into a branch per way, which the host
+      // mispredicts on most lookups.
+      for (uint32_t w = 0; w < 4; ++w) {
+        const uint32_t m = 0u - static_cast<uint32_t>(t[w] == line);
+        slot = (slot & ~m) | (static_cast<uint32_t>(base + w) & m);
+      }
       return slot;
     }
     for (uint32_t w = 0; w < ways_; ++w) slot = t[w] == line ? static_cast<uint32_t>(base + w) : slot;
