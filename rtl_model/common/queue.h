@@ -244,7 +244,7 @@ class TimingWheel {
       pool_.push_back(Node{v, kNone});
     }
     ++size_;
-    if (ready < top_) top_ = ready;
+    top_ = std::min(top_, ready);  // a select: hits and misses make the compare data
     if (ready - now >= kBuckets) {
       far_.push(ready, idx);
       return;
@@ -260,7 +260,7 @@ class TimingWheel {
       pool_[k.tail].next = idx;
       k.tail = idx;
     }
-    if (ready < wheel_min_) wheel_min_ = ready;
+    wheel_min_ = std::min(wheel_min_, ready);
   }
   /// Cycle of the earliest entry; max when empty.
   uint64_t top_ready() const { return top_; }
