@@ -77,10 +77,8 @@ class Queue {
       pops_ = 0;
     }
     ++pops_;
-    // Every producer's entry lowered to now + 1 when the queue was full,
-    // else left (min with kNever), without a branch on was_full.
-    const uint64_t wake = was_full ? now + 1 : std::numeric_limits<uint64_t>::max();
-    for (uint32_t k = 0; k < producers_; ++k) *producer_wake_[k] = std::min(*producer_wake_[k], wake);
+    if (was_full)
+      for (uint32_t k = 0; k < producers_; ++k) *producer_wake_[k] = std::min(*producer_wake_[k], now + 1);
     return v;
   }
   /// The cycle the head becomes visible; kNever-like max when empty.
