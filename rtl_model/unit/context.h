@@ -17,6 +17,8 @@
 
 namespace ts::rtl {
 
+class MemorySystem;
+
 /// When a ray was loaded into its slot and when it retired (for sampling,
 /// where throughput is read off dispatch times, and for heat maps).
 struct RayTiming {
@@ -31,6 +33,7 @@ struct UnitContext {
   std::vector<Slot> slots;                 ///< the slot table, unit.ray_slots entries
   std::vector<std::vector<Event>> events;  ///< the events of the ray in each slot
   IMemory* memory = nullptr;
+  MemorySystem* mem = nullptr;  ///< the same memory system by its type (set by the Unit)
   /// When set, the dispatcher notes each ray's timing, indexed by its place
   /// in the source.
   std::vector<RayTiming>* timings = nullptr;

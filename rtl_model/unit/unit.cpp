@@ -28,6 +28,7 @@ Unit::Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widt
   ctx_.events.resize(slots);
   memory_ = std::make_unique<MemorySystem>(cfg_);
   ctx_.memory = memory_.get();
+  ctx_.mem = static_cast<MemorySystem*>(memory_.get());
   returns_.init(static_cast<uint32_t>(cfg_[P::dispatcher_return_entries]));
   check_ = std::make_unique<FunctionalCheck>(trace_, widths, slots, static_cast<uint32_t>(cfg_[P::stack_onchip_entries]),
                                              source.tri_prims());

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "golden/stats.h"
+#include "rtl_model/memory/impl/memory_system.h"
 #include "rtl_model/stats/stat_set.h"
 
 namespace ts::rtl {
@@ -54,6 +55,15 @@ MemRequest BacktrackUnit::walk_read(SlotId id) const {
   return r;
 }
 
+// The table walk_read(id) reads for the slot.
+[[gnu::always_inline]] inline Table BacktrackUnit::walk_table(const Slot& s) const {
+  switch (s.src) {
+    case Source::Restart: return Table::Nodes;
+    case Source::Parent: return s.step + 1 < s.op_n ? Table::Parents : Table::Nodes;
+    default: return Table::Stack;
+  }
+}
+
 // The state and the next event are read right after the unit acts, in every
 // cycle it operates: inlined there.
 [[gnu::always_inline]] inline bool BacktrackUnit::occupied(uint64_t t) const {
@@ -100,8 +110,13 @@ uint64_t BacktrackUnit::step(uint64_t c) {
       to_ret_.push(id);
   }
   if (!walk_wait_.empty() && c >= retry_at_) {
-    {
-      const SlotId id = walk_wait_.front();
+    const SlotId id = walk_wait_.front();
+    if (ctx_.mem->refuse_if_port_taken(walk_table(ctx_.slots[id]), c)) {
+      // The port is taken (behind a busy node fetch, most cycles of a walk):
+      // refused as access() would refuse it, without building the request.
+      refused_ = Stall::MemoryPort;
+      retry_at_ = c + 1;
+    } else {
       const MemReply rep = ctx_.memory->access(walk_read(id), c);
       if (rep.taken()) {
         walk_wait_.pop();

@@ -32,6 +32,7 @@ class BacktrackUnit final : public IBacktrack {
   bool occupied(uint64_t t) const;
   Stall stall(uint64_t t) const;
   MemRequest walk_read(SlotId id) const;
+  Table walk_table(const Slot& s) const;
 
   UnitContext& ctx_;
   Queue<SlotId> in_;

@@ -93,12 +93,6 @@ void MemorySystem::add_reply(uint64_t ready, const InFlight& what) {
   inflight_.push(Reply{ready, what});
 }
 
-namespace {
-// cache_of as a table, for the hot path.
-constexpr uint8_t kCacheOfTable[kTableCount] = {
-    uint8_t(CacheId::Nodes), uint8_t(CacheId::Nodes), uint8_t(CacheId::Nodes), uint8_t(CacheId::Triangles),
-    uint8_t(CacheId::Hash),  uint8_t(CacheId::Hash),  uint8_t(CacheId::Stack)};
-}  // namespace
 
 uint64_t MemorySystem::fill(Cache& c, uint32_t slot, uint64_t line, const MemRequest& r, uint64_t now,
                             uint64_t hit_ready, TableStats& ts) {
@@ -121,7 +115,7 @@ uint64_t MemorySystem::fill(Cache& c, uint32_t slot, uint64_t line, const MemReq
 }
 
 void MemorySystem::warm(Table table, uint64_t addr, uint32_t bytes, bool write) {
-  Cache& c = caches_[kCacheOfTable[static_cast<int>(table)]].cache;
+  Cache& c = caches_[cache_index(table)].cache;
   if (!c.enabled() || bytes == 0) return;
   for (uint64_t line = c.line_of(addr), last = c.line_of(addr + bytes - 1); line <= last; ++line) {
     uint32_t slot = c.find(line);
@@ -141,7 +135,7 @@ void MemorySystem::take_port(CacheState& cs, uint64_t now) {
 }
 
 MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
-  CacheState& cs = caches_[kCacheOfTable[static_cast<int>(r.table)]];
+  CacheState& cs = caches_[cache_index(r.table)];
   TableStats& ts = tables_[static_cast<int>(r.table)];
   if (cs.port_cycle == now && cs.port_used >= cs.ports) {
     ++ts.refused_port;

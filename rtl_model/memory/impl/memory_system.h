@@ -48,6 +48,16 @@ class MemorySystem final : public IMemory {
   /// the memory system itself never needs to operate.
   uint64_t next_reply_cycle() const { return inflight_.empty() ? kNever : inflight_.front().ready; }
   uint64_t retry_cycle(MemRefusal why, uint64_t now) const override;
+  /// When an access to `table` offered in cycle `now` would be refused
+  /// because the cache's ports are taken: counts the refusal as access()
+  /// does and returns true; else changes nothing. Lets a unit that retries
+  /// every cycle skip building its request while the port stays taken.
+  bool refuse_if_port_taken(Table table, uint64_t now) {
+    const CacheState& cs = caches_[cache_index(table)];
+    if (cs.port_cycle != now || cs.port_used < cs.ports) return false;
+    ++tables_[static_cast<int>(table)].refused_port;
+    return true;
+  }
 
   /// Counters of one table.
   struct TableStats {
@@ -65,6 +75,13 @@ class MemorySystem final : public IMemory {
     uint64_t port_cycle = ~0ull;
     uint32_t port_used = 0;
   };
+  static int cache_index(Table t) {
+    // cache_of as an index (nodes, leaves, parents: nodes; triangles; hash D, T: hash; stack).
+    constexpr uint8_t k[kTableCount] = {uint8_t(CacheId::Nodes),     uint8_t(CacheId::Nodes), uint8_t(CacheId::Nodes),
+                                        uint8_t(CacheId::Triangles), uint8_t(CacheId::Hash),  uint8_t(CacheId::Hash),
+                                        uint8_t(CacheId::Stack)};
+    return k[static_cast<int>(t)];
+  }
   struct InFlight {
     uint64_t addr;
     Table table;
