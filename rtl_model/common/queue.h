@@ -55,10 +55,14 @@ class Queue {
     buf_[i].v = v;
     buf_[i].visible = now + 1;
     ++size_;
-    if (consumer_wake_ && *consumer_wake_ > now + 1) *consumer_wake_ = now + 1;
+    // Lowered without a branch on whether it lowers (data: the host would
+    // mispredict it); whether there is a consumer never changes.
+    if (consumer_wake_) *consumer_wake_ = std::min(*consumer_wake_, now + 1);
   }
   /// An entry the consumer may take in cycle `now`.
-  bool can_pop(uint64_t now) const { return size_ != 0 && buf_[head_].visible <= now; }
+  /// (Both tests without a branch between them: buf_[head_] is always there,
+  /// and a stale entry of an empty queue is masked by the size.)
+  bool can_pop(uint64_t now) const { return (size_ != 0) & (buf_[head_].visible <= now); }
   const T& front() const { return buf_[head_].v; }
   T pop(uint64_t now) {
     TS_QUEUE_ASSERT(can_pop(now), "pop from an empty queue");
@@ -74,8 +78,7 @@ class Queue {
     }
     ++pops_;
     if (was_full)
-      for (uint32_t k = 0; k < producers_; ++k)
-        if (*producer_wake_[k] > now + 1) *producer_wake_[k] = now + 1;
+      for (uint32_t k = 0; k < producers_; ++k) *producer_wake_[k] = std::min(*producer_wake_[k], now + 1);
     return v;
   }
   /// The cycle the head becomes visible; kNever-like max when empty.
@@ -239,7 +242,7 @@ class TimingWheel {
       pool_.push_back(Node{v, kNone});
     }
     ++size_;
-    if (ready < top_) top_ = ready;
+    top_ = std::min(top_, ready);  // a select: hits and misses make the compare data
     if (ready - now >= kBuckets) {
       far_.push(ready, idx);
       return;
@@ -255,7 +258,7 @@ class TimingWheel {
       pool_[k.tail].next = idx;
       k.tail = idx;
     }
-    if (ready < wheel_min_) wheel_min_ = ready;
+    wheel_min_ = std::min(wheel_min_, ready);
   }
   /// Cycle of the earliest entry; max when empty.
   uint64_t top_ready() const { return top_; }
