@@ -694,6 +694,34 @@ uint64_t TraceReader::event_count() const { return impl_->events; }
 const std::string& TraceReader::path() const { return impl_->path; }
 
 namespace {
+// The calling thread's zstd decompression context, reset for a new frame.
+ZSTD_DCtx* thread_dctx(const std::string& where) {
+  struct Deleter {
+    void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
+  };
+  thread_local std::unique_ptr<ZSTD_DCtx, Deleter> dctx(ZSTD_createDCtx());
+  if (!dctx) throw UserError(fmt::format("{}: cannot make a zstd decompression context (out of memory?)", where));
+  ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
+  return dctx.get();
+}
+
+// A chunk's 44-byte header (magic, counts) against its index entry.
+void check_chunk_header(const unsigned char* h, const TraceChunkInfo& c, const std::string& where) {
+  if (std::memcmp(h, kChunkMagic, 4) != 0)
+    throw UserError(fmt::format("{}: expected \"CHNK\", found \"{}\" (corrupt file)", where, printable(h, 4)));
+  const uint64_t first = get<uint64_t>(h + 4);
+  const uint32_t rays = get<uint32_t>(h + 12);
+  const uint64_t events = get<uint64_t>(h + 16);
+  const uint64_t raw = get<uint64_t>(h + 24);
+  const uint64_t comp = get<uint64_t>(h + 32);
+  if (first != c.first_ray || rays != c.ray_count || events != c.event_count || raw != c.raw_bytes ||
+      comp != c.compressed_bytes)
+    throw UserError(fmt::format(
+        "{}: the chunk header (first ray {}, {} rays, {} events, {} / {} bytes) disagrees with the index (first ray {}, "
+        "{} rays, {} events, {} / {} bytes): the file is corrupt",
+        where, first, rays, events, raw, comp, c.first_ray, c.ray_count, c.event_count, c.raw_bytes, c.compressed_bytes));
+}
+
 // The chunk's rays against the image part of its index entry (version 2).
 void check_pixel_stats(const TraceChunkInfo& c, std::span<const RayRecord> rays, uint32_t width, const std::string& where) {
   if (!c.has_pixels) return;
@@ -717,23 +745,14 @@ void TraceReader::read_chunk_rays(std::size_t i, std::vector<RayRecord>& out) co
   const uint64_t total = kChunkHeaderBytes + c.compressed_bytes;
   uint64_t have = std::min<uint64_t>(total, kChunkHeaderBytes + (64u << 10));
   m.read_into(c.file_offset, have, buf);
-  if (std::memcmp(buf.data(), kChunkMagic, 4) != 0)
-    throw UserError(fmt::format("{}: expected \"CHNK\", found \"{}\" (corrupt file)", where, printable(buf.data(), 4)));
-  if (get<uint64_t>(buf.data() + 4) != c.first_ray || get<uint32_t>(buf.data() + 12) != c.ray_count ||
-      get<uint64_t>(buf.data() + 16) != c.event_count || get<uint64_t>(buf.data() + 32) != c.compressed_bytes)
-    throw UserError(fmt::format("{}: the chunk header disagrees with the index: the file is corrupt", where));
+  check_chunk_header(buf.data(), c, where);
   out.resize(c.ray_count);
-  struct Deleter {
-    void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
-  };
-  thread_local std::unique_ptr<ZSTD_DCtx, Deleter> dctx(ZSTD_createDCtx());
-  if (!dctx) throw UserError(fmt::format("{}: cannot make a zstd decompression context (out of memory?)", where));
-  ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
+  ZSTD_DCtx* const dctx = thread_dctx(where);
   ZSTD_outBuffer o{out.data(), out.size() * sizeof(RayRecord), 0};
   ZSTD_inBuffer in{buf.data() + kChunkHeaderBytes, have - kChunkHeaderBytes, 0};
   uint64_t pos = have;  // the chunk's next byte not yet read
   while (o.pos < o.size) {
-    const std::size_t ret = ZSTD_decompressStream(dctx.get(), &o, &in);
+    const std::size_t ret = ZSTD_decompressStream(dctx, &o, &in);
     if (ZSTD_isError(ret)) throw UserError(fmt::format("{}: decompression failed: {}", where, ZSTD_getErrorName(ret)));
     if (o.pos == o.size) break;
     if (ret == 0) throw UserError(fmt::format("{}: decompression failed: the frame ends inside the ray records", where));
@@ -763,20 +782,9 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
   // the payload, and a reused `out` needs no new pages.
   thread_local std::vector<unsigned char> buf;
   m.read_into(c.file_offset, kChunkHeaderBytes + c.compressed_bytes, buf);
-  if (std::memcmp(buf.data(), kChunkMagic, 4) != 0)
-    throw UserError(fmt::format("{}: expected \"CHNK\", found \"{}\" (corrupt file)", where, printable(buf.data(), 4)));
-  const uint64_t first = get<uint64_t>(buf.data() + 4);
-  const uint32_t rays = get<uint32_t>(buf.data() + 12);
-  const uint64_t events = get<uint64_t>(buf.data() + 16);
-  const uint64_t raw = get<uint64_t>(buf.data() + 24);
-  const uint64_t comp = get<uint64_t>(buf.data() + 32);
+  check_chunk_header(buf.data(), c, where);
+  const uint64_t raw = c.raw_bytes, comp = c.compressed_bytes;
   const uint32_t stored = get<uint32_t>(buf.data() + 40);
-  if (first != c.first_ray || rays != c.ray_count || events != c.event_count || raw != c.raw_bytes ||
-      comp != c.compressed_bytes)
-    throw UserError(fmt::format(
-        "{}: the chunk header (first ray {}, {} rays, {} events, {} / {} bytes) disagrees with the index (first ray {}, "
-        "{} rays, {} events, {} / {} bytes): the file is corrupt",
-        where, first, rays, events, raw, comp, c.first_ray, c.ray_count, c.event_count, c.raw_bytes, c.compressed_bytes));
   const unsigned char* z = buf.data() + kChunkHeaderBytes;
   const uint32_t computed = crc_of(z, comp);
   if (stored != computed)
@@ -790,12 +798,7 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
   out.first_ray = c.first_ray;
   out.rays.resize(c.ray_count);
   out.events.resize(c.event_count);
-  struct Deleter {
-    void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
-  };
-  thread_local std::unique_ptr<ZSTD_DCtx, Deleter> dctx(ZSTD_createDCtx());
-  if (!dctx) throw UserError(fmt::format("{}: cannot make a zstd decompression context (out of memory?)", where));
-  ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
+  ZSTD_DCtx* const dctx = thread_dctx(where);
   ZSTD_inBuffer in{z, comp, 0};
   uint64_t got = 0;
   std::size_t ret = 1;
@@ -803,7 +806,7 @@ void TraceReader::read_chunk(std::size_t i, TraceChunk& out) const {
                             std::pair<void*, std::size_t>{out.events.data(), out.events.size() * sizeof(Event)}}) {
     ZSTD_outBuffer o{dst, bytes, 0};
     while (o.pos < o.size) {
-      ret = ZSTD_decompressStream(dctx.get(), &o, &in);
+      ret = ZSTD_decompressStream(dctx, &o, &in);
       if (ZSTD_isError(ret)) throw UserError(fmt::format("{}: decompression failed: {}", where, ZSTD_getErrorName(ret)));
       if (ret == 0 && o.pos < o.size) break;  // frame ended early
     }
