@@ -333,6 +333,22 @@ RawChunk raw_chunk(uint64_t first, const std::vector<RayRecord>& recs, const std
   c.compressed.resize(ZSTD_compress(c.compressed.data(), c.compressed.size(), payload.data(), payload.size(), level));
   return c;
 }
+/// The chunks of a hand-made sample, `per_chunk` rays each, as the
+/// independent writer makes them (image fields for an image `width` wide).
+std::vector<RawChunk> raw_chunks(const Sample& s, uint32_t per_chunk, uint32_t width) {
+  std::vector<RawChunk> chunks;
+  const auto n = static_cast<uint32_t>(s.recs.size());
+  for (uint32_t first = 0; first < n; first += per_chunk) {
+    std::vector<RayRecord> recs;
+    std::vector<Event> ev;
+    for (uint32_t r = first; r < std::min(n, first + per_chunk); ++r) {
+      recs.push_back(s.recs[r]);
+      ev.insert(ev.end(), s.events[r].begin(), s.events[r].end());
+    }
+    chunks.push_back(raw_chunk(first, recs, ev, 3, width));
+  }
+  return chunks;
+}
 std::string raw_file(const std::string& header_json, const std::vector<RawChunk>& chunks, uint32_t version = 2) {
   std::string f = "TRLSIMTR";
   put<uint32_t>(f, version);
@@ -378,16 +394,7 @@ TEST_F(Traces, FormatMdDescribesTheWriterByteForByte) {
   for (uint32_t width : {0u, 7u}) {
     const std::string path = file(fmt::format("w{}.trace", width));
     const Sample s = write_sample(path, 12, 5, 1, false, width);
-    std::vector<RawChunk> chunks;
-    for (uint32_t first = 0; first < 12; first += 5) {
-      std::vector<RayRecord> recs;
-      std::vector<Event> ev;
-      for (uint32_t r = first; r < std::min(12u, first + 5); ++r) {
-        recs.push_back(s.recs[r]);
-        ev.insert(ev.end(), s.events[r].begin(), s.events[r].end());
-      }
-      chunks.push_back(raw_chunk(first, recs, ev, 3, width));
-    }
+    const std::vector<RawChunk> chunks = raw_chunks(s, 5, width);
     if (width) {
       EXPECT_GT(chunks[1].x_sum, 0u);
     }
@@ -407,16 +414,7 @@ TEST_F(Traces, FormatMdDescribesTheWriterByteForByte) {
 TEST_F(Traces, Version1FilesAreStillRead) {
   const std::string path = file("v1.trace");
   const Sample s = write_sample(path, 12, 5, 1, false, 7);
-  std::vector<RawChunk> chunks;
-  for (uint32_t first = 0; first < 12; first += 5) {
-    std::vector<RayRecord> recs;
-    std::vector<Event> ev;
-    for (uint32_t r = first; r < std::min(12u, first + 5); ++r) {
-      recs.push_back(s.recs[r]);
-      ev.insert(ev.end(), s.events[r].begin(), s.events[r].end());
-    }
-    chunks.push_back(raw_chunk(first, recs, ev));
-  }
+  const std::vector<RawChunk> chunks = raw_chunks(s, 5, 0);  // version 1: no image fields
   TraceHeader h = sample_header(12, 7);
   h.version = 1;
   write_bytes(path, raw_file(h.to_json().dump(), chunks, 1));
