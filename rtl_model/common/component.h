@@ -86,6 +86,18 @@ class Activity {
     set(now, occupied, stall);
     set(now + 1, next_occupied, next_stall);
   }
+  /// The end of a unit's step() in cycle `now`: the unit's state for `now`
+  /// and, as things stand, from now + 1 on (set_now_and_next), each read
+  /// once, then its next event, which it returns. `unit` (a final class, so
+  /// the calls inline) answers occupied(t), stall(t) and next_event_cycle().
+  template <class Unit>
+  [[gnu::always_inline]] uint64_t close_step(const Unit& unit, uint64_t now) {
+    const bool o0 = unit.occupied(now), o1 = unit.occupied(now + 1);
+    const Stall s0 = unit.stall(now), s1 = unit.stall(now + 1);
+    const uint64_t next = unit.next_event_cycle();
+    set_now_and_next(now, o0, s0, o1, s1);
+    return next;
+  }
   void finish(uint64_t end) { change(end, state_of(false, Stall::None)); }
   /// Cycles in which the unit held at least one operation.
   uint64_t busy() const { return busy_; }

@@ -50,12 +50,7 @@ uint64_t BoxTest::step(uint64_t c) {
     ++moved;
   }
   ctx_.progress += moved;
-  // Read the state once for the accounting and the next event, then store.
-  const bool o0 = occupied(c), o1 = occupied(c + 1);
-  const Stall s0 = stall(c), s1 = stall(c + 1);
-  const uint64_t next = next_event_cycle();
-  act_.set_now_and_next(c, o0, s0, o1, s1);
-  return next;
+  return act_.close_step(*this, c);
 }
 
 std::string BoxTest::stuck_reason() const {

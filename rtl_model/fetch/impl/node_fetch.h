@@ -26,6 +26,7 @@ class NodeFetch final : public INodeFetch {
  private:
   /// The unit's state in cycle t after it acted (t = the cycle operated, or
   /// the next one, as it stands): for the interval accounting.
+  friend class Activity;  // close_step reads the state below
   bool occupied(uint64_t t) const;
   Stall stall(uint64_t t) const;
   UnitContext& ctx_;
