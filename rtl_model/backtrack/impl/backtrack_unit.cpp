@@ -21,7 +21,7 @@ BacktrackUnit::BacktrackUnit(UnitContext& ctx, Queue<SlotId>* returns, Queue<Slo
   walk_flight_.reserve(slots);
 }
 
-MemRequest BacktrackUnit::walk_read(SlotId id) const {
+[[gnu::always_inline]] inline MemRequest BacktrackUnit::walk_read(SlotId id) const {
   const Slot& s = ctx_.slots[id];
   const Event* ev = ctx_.events[id].data();
   MemRequest r;
@@ -117,7 +117,7 @@ uint64_t BacktrackUnit::step(uint64_t c) {
       refused_ = Stall::MemoryPort;
       retry_at_ = c + 1;
     } else {
-      const MemReply rep = ctx_.memory->access(walk_read(id), c);
+      const MemReply rep = ctx_.mem->access(walk_read(id), c);
       if (rep.taken()) {
         walk_wait_.pop();
         walk_flight_.push(rep.ready, id, c);
@@ -125,7 +125,7 @@ uint64_t BacktrackUnit::step(uint64_t c) {
         ++moved;
       } else {
         refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
-        retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
+        retry_at_ = ctx_.mem->retry_cycle(rep.refused, c);
       }
     }
   }

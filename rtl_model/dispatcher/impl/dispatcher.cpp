@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "core/error.h"
+#include "rtl_model/memory/impl/memory_system.h"
 #include "rtl_model/stats/stat_set.h"
 
 namespace ts::rtl {
@@ -47,11 +48,11 @@ void Dispatcher::stage_next() {
     r.table = Table::Stack;
     r.write = true;
     r.slot = id;
-    const MemReply rep = ctx_.memory->access(r, now);
+    const MemReply rep = ctx_.mem->access(r, now);
     if (!rep.taken()) {
       spill_refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
       if (blocked_ == Stall::None) blocked_ = spill_refused_;
-      retry_at_ = ctx_.memory->retry_cycle(rep.refused, now);
+      retry_at_ = ctx_.mem->retry_cycle(rep.refused, now);
       return false;
     }
     s.spill_write = false;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "rtl_model/memory/impl/memory_system.h"
 #include "rtl_model/stats/stat_set.h"
 
 namespace ts::rtl {
@@ -77,7 +78,7 @@ uint64_t NodeFetch::step(uint64_t c) {
       r.table = Table::Leaves;
     }
     r.slot = id;
-    const MemReply rep = ctx_.memory->access(r, c);
+    const MemReply rep = ctx_.mem->access(r, c);
     if (rep.taken()) {
       in_.pop(c);
       flight_.push(rep.ready, id, c);
@@ -86,7 +87,7 @@ uint64_t NodeFetch::step(uint64_t c) {
       ++(s.op == OpKind::Inner ? inner_reads_ : leaf_reads_);
     } else {
       refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
-      retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
+      retry_at_ = ctx_.mem->retry_cycle(rep.refused, c);
     }
   }
   ctx_.progress += moved;

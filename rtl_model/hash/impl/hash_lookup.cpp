@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "rtl_model/memory/impl/memory_system.h"
 #include "rtl_model/stats/stat_set.h"
 
 namespace ts::rtl {
@@ -42,10 +43,10 @@ void HashLookup::issue(ReadStage& st, Table table, uint64_t now) {
       r.addr = ctx_.amap->hash_t(s.hash_t);
       r.bytes = 4;
     }
-    const MemReply rep = ctx_.memory->access(r, now);
+    const MemReply rep = ctx_.mem->access(r, now);
     if (!rep.taken()) {
       st.refused = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
-      st.retry_at = ctx_.memory->retry_cycle(rep.refused, now);
+      st.retry_at = ctx_.mem->retry_cycle(rep.refused, now);
       return;
     }
     ready = rep.ready;

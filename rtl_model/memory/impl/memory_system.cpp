@@ -83,10 +83,6 @@ void MemorySystem::cover(uint64_t from, uint64_t to) {
   covered_until_ = to;
 }
 
-void MemorySystem::retire(uint64_t now) {
-  while (!inflight_.empty() && inflight_.front().ready <= now) inflight_.pop();
-}
-
 void MemorySystem::add_reply(uint64_t ready, const InFlight& what) {
   TS_ASSERT(ready >= last_reply_, "memory replies must come back in channel order");
   last_reply_ = ready;
@@ -127,35 +123,6 @@ void MemorySystem::warm(Table table, uint64_t addr, uint32_t bytes, bool write) 
     if (write) c.meta(slot).dirty = true;
     c.touch(slot);
   }
-}
-
-void MemorySystem::take_port(CacheState& cs, uint64_t now) {
-  cs.port_used = (cs.port_cycle == now ? cs.port_used : 0u) + 1u;
-  cs.port_cycle = now;
-}
-
-MemReply MemorySystem::access(const MemRequest& r, uint64_t now) {
-  CacheState& cs = caches_[cache_index(r.table)];
-  TableStats& ts = tables_[static_cast<int>(r.table)];
-  if (cs.port_cycle == now && cs.port_used >= cs.ports) {
-    ++ts.refused_port;
-    return MemReply{0, MemRefusal::Port};
-  }
-  retire(now);
-  // The common case on its own: a read within one line that is in the cache
-  // (or on its way in). Nothing goes to memory, so nothing else changes.
-  Cache& c = cs.cache;
-  const uint32_t slot = r.write ? Cache::kMiss : c.find_within_line(r.addr, r.bytes);
-  if (slot == Cache::kMiss) return access_rest(cs, ts, r, now);
-  const uint64_t hit_ready = now + cs.hit_latency;
-  const uint64_t line_ready = c.meta(slot).ready;
-  const bool pending = line_ready > hit_ready;
-  ++(pending ? ts.pending_hits : ts.hits);
-  c.touch(slot);
-  take_port(cs, now);
-  ++ts.requests;
-  ts.bytes += r.bytes;
-  return MemReply{pending ? line_ready : hit_ready, MemRefusal::None};
 }
 
 MemReply MemorySystem::access_rest(CacheState& cs, TableStats& ts, const MemRequest& r, uint64_t now) {

@@ -37,7 +37,31 @@ class MemorySystem final : public IMemory {
   void finish(uint64_t end) override;
   void report(StatSet& stats) const override;
 
-  MemReply access(const MemRequest& r, uint64_t now) override;
+  /// The units call it through the concrete type (ctx.mem), so the common
+  /// case below (a one-line read that hits) inlines into their steps.
+  MemReply access(const MemRequest& r, uint64_t now) override {
+    CacheState& cs = caches_[cache_index(r.table)];
+    TableStats& ts = tables_[static_cast<int>(r.table)];
+    if (cs.port_cycle == now && cs.port_used >= cs.ports) {
+      ++ts.refused_port;
+      return MemReply{0, MemRefusal::Port};
+    }
+    retire(now);
+    // The common case on its own: a read within one line that is in the cache
+    // (or on its way in). Nothing goes to memory, so nothing else changes.
+    Cache& c = cs.cache;
+    const uint32_t slot = r.write ? Cache::kMiss : c.find_within_line(r.addr, r.bytes);
+    if (slot == Cache::kMiss) return access_rest(cs, ts, r, now);
+    const uint64_t hit_ready = now + cs.hit_latency;
+    const uint64_t line_ready = c.meta(slot).ready;
+    const bool pending = line_ready > hit_ready;
+    ++(pending ? ts.pending_hits : ts.hits);
+    c.touch(slot);
+    take_port(cs, now);
+    ++ts.requests;
+    ts.bytes += r.bytes;
+    return MemReply{pending ? line_ready : hit_ready, MemRefusal::None};
+  }
   /// Functional warming (the sampled model): the access's lines are looked
   /// up and, on a miss, installed as if already there; LRU order and dirty
   /// bits change as access() would change them. No time passes, no bytes
@@ -91,12 +115,17 @@ class MemorySystem final : public IMemory {
   // misses, writes, requests across lines, no cache.
   MemReply access_rest(CacheState& cs, TableStats& ts, const MemRequest& r, uint64_t now);
   // Counts a taken access on the cache's ports for cycle `now`.
-  static void take_port(CacheState& cs, uint64_t now);
+  static void take_port(CacheState& cs, uint64_t now) {
+    cs.port_used = (cs.port_cycle == now ? cs.port_used : 0u) + 1u;
+    cs.port_cycle = now;
+  }
   uint64_t transfer(uint64_t earliest, uint32_t bytes);  // channel: returns the cycle the transfer ends
   // A miss of `line` into `slot` (write: allocated without a fetch): the cycle its data is there.
   uint64_t fill(Cache& c, uint32_t slot, uint64_t line, const MemRequest& r, uint64_t now, uint64_t hit_ready,
                 TableStats& ts);
-  void retire(uint64_t now);
+  void retire(uint64_t now) {
+    while (!inflight_.empty() && inflight_.front().ready <= now) inflight_.pop();
+  }
   void cover(uint64_t from, uint64_t to);
 
   std::array<CacheState, kCacheCount> caches_;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "rtl_model/memory/impl/memory_system.h"
 #include "rtl_model/stats/stat_set.h"
 
 namespace ts::rtl {
@@ -56,7 +57,7 @@ uint64_t TriFetch::step(uint64_t c) {
       r.bytes = kTriBytes;
       r.table = Table::Triangles;
       r.slot = op.slot;
-      const MemReply rep = ctx_.memory->access(r, c);
+      const MemReply rep = ctx_.mem->access(r, c);
       if (rep.taken()) {
         in_.pop(c);
         flight_.push(rep.ready, op, c);
@@ -65,7 +66,7 @@ uint64_t TriFetch::step(uint64_t c) {
         ++moved;
       } else {
         refused_ = rep.refused == MemRefusal::Port ? Stall::MemoryPort : Stall::MemoryFull;
-        retry_at_ = ctx_.memory->retry_cycle(rep.refused, c);
+        retry_at_ = ctx_.mem->retry_cycle(rep.refused, c);
       }
     }
   }
