@@ -37,28 +37,40 @@ TEST(RtlParts, QueueHandOffsAreRegistered) {
 }
 
 TEST(RtlParts, TimingWheelGivesTheOrderOfATimedHeap) {
-  std::mt19937 rng(11);
-  TimingWheel<uint32_t> wheel;
-  TimedHeap<uint32_t> heap;
-  uint64_t now = 0;
-  uint32_t id = 0;
-  for (int step = 0; step < 20000; ++step) {
-    // Add a few entries due soon, some far beyond the wheel.
-    const int adds = static_cast<int>(rng() % 3);
-    for (int k = 0; k < adds; ++k) {
-      const uint64_t d = (rng() % 10 == 0) ? 500 + rng() % 5000 : 1 + rng() % 300;
-      wheel.push(now + d, id, now);
-      heap.push(now + d, id);
-      ++id;
-    }
-    ASSERT_EQ(wheel.top_ready(), heap.top_ready());
-    // Move to the next due cycle and take out everything due then.
-    if (!heap.empty()) now = heap.top_ready();
-    while (!heap.empty() && heap.top_ready() <= now) {
+  // Without a lane, and with one whose latency a third of the entries have
+  // (so lane and wheel entries fall due in the same cycles): the same order.
+  for (const uint64_t lane : {uint64_t{0}, uint64_t{4}}) {
+    std::mt19937 rng(11);
+    TimingWheel<uint32_t> wheel;
+    if (lane) wheel.set_lane(lane);
+    TimedHeap<uint32_t> heap;
+    uint64_t now = 0;
+    uint32_t id = 0;
+    for (int step = 0; step < 20000; ++step) {
+      // Add a few entries due soon, some far beyond the wheel, some a lane's latency ahead.
+      const int adds = static_cast<int>(rng() % 3);
+      for (int k = 0; k < adds; ++k) {
+        const uint32_t pick = rng() % 30;
+        const uint64_t d = pick < 3 ? 500 + rng() % 5000 : pick < 13 ? 4 : 1 + rng() % 12;
+        wheel.push(now + d, id, now);
+        heap.push(now + d, id);
+        ++id;
+      }
       ASSERT_EQ(wheel.top_ready(), heap.top_ready());
-      ASSERT_EQ(wheel.pop(), heap.pop());
+      if (!heap.empty()) {
+        uint64_t ready = 0;
+        ASSERT_EQ(wheel.top(&ready), heap.top());
+        ASSERT_EQ(ready, heap.top_ready());
+      }
+      // Move on by a cycle or to the next due one (every other step), and
+      // take out everything due then.
+      if (!heap.empty()) now = (step & 1) ? heap.top_ready() : std::min(now + 1, heap.top_ready());
+      while (!heap.empty() && heap.top_ready() <= now) {
+        ASSERT_EQ(wheel.top_ready(), heap.top_ready());
+        ASSERT_EQ(wheel.pop(), heap.pop());
+      }
+      ASSERT_EQ(wheel.size(), heap.size());
     }
-    ASSERT_EQ(wheel.size(), heap.size());
   }
 }
 

@@ -22,6 +22,13 @@
 
 namespace ts::rtl {
 
+/// `c ? a : b` with masks: for the selects the host would otherwise branch
+/// on, whose conditions are simulation data it mispredicts.
+inline uint64_t select(bool c, uint64_t a, uint64_t b) {
+  const uint64_t m = 0 - static_cast<uint64_t>(c);
+  return (a & m) | (b & ~m);
+}
+
 template <class T>
 class Queue {
  public:
@@ -40,6 +47,7 @@ class Queue {
     cap_ = capacity;
     buf_.assign(capacity, Entry{});
     head_ = size_ = 0;
+    head_visible_ = std::numeric_limits<uint64_t>::max();
   }
   uint32_t capacity() const { return cap_; }
   uint32_t size() const { return size_; }
@@ -54,6 +62,7 @@ class Queue {
     if (i >= cap_) i -= cap_;
     buf_[i].v = v;
     buf_[i].visible = now + 1;
+    head_visible_ = select(size_ == 0, now + 1, head_visible_);
     ++size_;
     // Lowered without a branch on whether it lowers (data: the host would
     // mispredict it); whether there is a consumer never changes.
@@ -62,7 +71,7 @@ class Queue {
   /// An entry the consumer may take in cycle `now`.
   /// (Both tests without a branch between them: buf_[head_] is always there,
   /// and a stale entry of an empty queue is masked by the size.)
-  bool can_pop(uint64_t now) const { return (size_ != 0) & (buf_[head_].visible <= now); }
+  bool can_pop(uint64_t now) const { return head_visible_ <= now; }
   const T& front() const { return buf_[head_].v; }
   T pop(uint64_t now) {
     TS_QUEUE_ASSERT(can_pop(now), "pop from an empty queue");
@@ -72,6 +81,7 @@ class Queue {
     T v = buf_[head_].v;
     if (++head_ == cap_) head_ = 0;
     --size_;
+    head_visible_ = select(size_ == 0, std::numeric_limits<uint64_t>::max(), buf_[head_].visible);
     if (pop_cycle_ != now) {
       pop_cycle_ = now;
       pops_ = 0;
@@ -82,7 +92,7 @@ class Queue {
     return v;
   }
   /// The cycle the head becomes visible; kNever-like max when empty.
-  uint64_t head_visible() const { return size_ ? buf_[head_].visible : std::numeric_limits<uint64_t>::max(); }
+  uint64_t head_visible() const { return head_visible_; }
   /// The i-th entry from the head (diagnostics).
   const T& at(uint32_t i) const {
     uint32_t j = head_ + i;
@@ -98,6 +108,9 @@ class Queue {
   static constexpr uint32_t kMaxProducers = 8;
   std::vector<Entry> buf_;
   uint32_t cap_ = 0, head_ = 0, size_ = 0;
+  /// The cycle the head entry is visible from (max when empty): what every
+  /// poll of can_pop() reads, kept so that it is one load.
+  uint64_t head_visible_ = std::numeric_limits<uint64_t>::max();
   uint64_t pop_cycle_ = std::numeric_limits<uint64_t>::max();
   uint32_t pops_ = 0;
   uint64_t* consumer_wake_ = nullptr;
@@ -122,6 +135,8 @@ class Fifo {
   }
   const T& front() const { return buf_[head_]; }
   T& front() { return buf_[head_]; }
+  /// The head's slot of the ring, stale when empty; there is one after reserve().
+  const T& head_slot() const { return buf_[head_]; }
   const T& at(uint32_t i) const { return buf_[(head_ + i) & mask_]; }
   T pop() {
     T v = buf_[head_];
@@ -222,29 +237,42 @@ class TimingWheel {
   static constexpr uint32_t kBuckets = 512;  // a power of two
   static constexpr uint32_t kNone = 0xffffffffu;
 
+  // The lane's ring has a head slot to read from the start (lane_first).
+  TimingWheel() { lane_.reserve(8); }
   void reserve(uint32_t n) {
     pool_.reserve(n);
     free_.reserve(n);
+    lane_.reserve(n);
   }
+  /// Entries pushed exactly `latency` cycles ahead (a cache hit, the
+  /// owner's common case) go to a FIFO lane instead of the wheel: their
+  /// cycles only grow, so the lane is in order by itself. The order taken
+  /// out is the same with or without the lane (cycle, then arrival).
+  void set_lane(uint64_t latency) { lane_latency_ = latency; }
   bool empty() const { return size_ == 0; }
   uint32_t size() const { return size_; }
 
-  /// Adds an entry ready at `ready` (> now: after the owner's current cycle).
   void push(uint64_t ready, const T& v, uint64_t now) {
     TS_QUEUE_ASSERT(ready > now, "an entry must be ready after the cycle it is added in");
+    ++size_;
+    const uint32_t seq = seq_++;
+    top_ = std::min(top_, ready);  // a select: hits and misses make the compare data
+    if (ready - now == lane_latency_) {
+      lane_.push(LaneEntry{ready, seq, v});
+      return;
+    }
     uint32_t idx;
     if (!free_.empty()) {
       idx = free_.back();
       free_.pop_back();
-      pool_[idx] = Node{v, kNone};
+      pool_[idx] = Node{v, seq, kNone};
     } else {
       idx = static_cast<uint32_t>(pool_.size());
-      pool_.push_back(Node{v, kNone});
+      pool_.push_back(Node{v, seq, kNone});
     }
-    ++size_;
-    top_ = std::min(top_, ready);  // a select: hits and misses make the compare data
     if (ready - now >= kBuckets) {
       far_.push(ready, idx);
+      wheel_top_ = std::min(wheel_min_, far_.top_ready());
       return;
     }
     const uint32_t b = static_cast<uint32_t>(ready) & (kBuckets - 1);
@@ -259,13 +287,16 @@ class TimingWheel {
       k.tail = idx;
     }
     wheel_min_ = std::min(wheel_min_, ready);
+    wheel_top_ = std::min(wheel_min_, far_.top_ready());
   }
-  /// Cycle of the earliest entry; max when empty.
   uint64_t top_ready() const { return top_; }
-  /// Takes out the earliest entry (an entry that waited beyond the wheel
-  /// first: it arrived before any wheel entry of the same cycle).
   T pop() {
     --size_;
+    if (from_lane()) {
+      const T v = lane_.pop().v;
+      top_ = std::min(lane_first(), wheel_top_);
+      return v;
+    }
     uint32_t idx;
     if (!far_.empty() && far_.top_ready() <= wheel_min_) {
       idx = far_.pop();
@@ -280,21 +311,45 @@ class TimingWheel {
         wheel_min_ = next_from(b);
       }
     }
-    top_ = std::min(wheel_min_, far_.top_ready());
+    wheel_top_ = std::min(wheel_min_, far_.top_ready());
+    top_ = std::min(lane_first(), wheel_top_);
     return release(idx);
   }
-  /// The earliest entry (diagnostics), with its cycle.
   const T& top(uint64_t* ready) const {
     *ready = top_ready();
-    if (!far_.empty() && far_.top_ready() <= wheel_min_) return pool_[far_.top()].v;
-    return pool_[buckets_[static_cast<uint32_t>(wheel_min_) & (kBuckets - 1)].head].v;
+    if (from_lane()) return lane_.front().v;
+    return pool_[wheel_top_index()].v;
   }
 
  private:
   struct Node {
     T v;
+    uint32_t seq;  ///< arrival order, against the lane's entries of the same cycle
     uint32_t next;
   };
+  struct LaneEntry {
+    uint64_t ready;
+    uint32_t seq;
+    T v;
+  };
+  // The lane's first cycle, or max when it is empty (the ring's head slot
+  // is always there to read: no branch on emptiness).
+  uint64_t lane_first() const {
+    return select(lane_.empty(), std::numeric_limits<uint64_t>::max(), lane_.head_slot().ready);
+  }
+  // The wheel's (or the far heap's) first entry.
+  uint32_t wheel_top_index() const {
+    if (!far_.empty() && far_.top_ready() <= wheel_min_) return far_.top();
+    return buckets_[static_cast<uint32_t>(wheel_min_) & (kBuckets - 1)].head;
+  }
+  // Whether the first entry out is the lane's: it is due first, or due in
+  // the same cycle as the wheel's first and arrived before it.
+  bool from_lane() const {
+    if (lane_.empty()) return false;
+    const LaneEntry& e = lane_.front();
+    if (e.ready != wheel_top_) return e.ready < wheel_top_;
+    return static_cast<int32_t>(e.seq - pool_[wheel_top_index()].seq) < 0;
+  }
   T release(uint32_t idx) {
     free_.push_back(idx);
     return pool_[idx].v;
@@ -316,13 +371,17 @@ class TimingWheel {
     uint32_t head = kNone, tail = kNone;
     uint64_t ready = 0;
   };
+  Fifo<LaneEntry> lane_;
+  uint64_t lane_latency_ = 0;  ///< 0: no lane (an entry is never ready in its own cycle)
   std::vector<Node> pool_;
   std::vector<uint32_t> free_;
   Bucket buckets_[kBuckets];
   uint64_t bits_[kBuckets / 64] = {};
   TimedHeap<uint32_t> far_;
   uint64_t wheel_min_ = std::numeric_limits<uint64_t>::max();
-  uint64_t top_ = std::numeric_limits<uint64_t>::max();  ///< min(wheel_min_, far_.top_ready())
+  uint64_t wheel_top_ = std::numeric_limits<uint64_t>::max();  ///< min(wheel_min_, far_.top_ready())
+  uint64_t top_ = std::numeric_limits<uint64_t>::max();        ///< min(the lane's first, wheel_top_)
+  uint32_t seq_ = 0;
   uint32_t size_ = 0;
 };
 

@@ -19,6 +19,9 @@ BacktrackUnit::BacktrackUnit(UnitContext& ctx, Queue<SlotId>* returns, Queue<Slo
   to_ret_.reserve(slots);
   to_hash_.reserve(slots);
   walk_flight_.reserve(slots);
+  // Walk reads that hit: nodes and parent links (restart, parent), spilled
+  // entries (stack).
+  walk_flight_.set_lane((*ctx.cfg)[ctx.trace->method == Method::Stack ? P::cache_stack_hit_latency : P::cache_nodes_hit_latency]);
 }
 
 [[gnu::always_inline]] inline MemRequest BacktrackUnit::walk_read(SlotId id) const {

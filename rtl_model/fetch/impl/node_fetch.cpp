@@ -14,6 +14,7 @@ NodeFetch::NodeFetch(UnitContext& ctx, Queue<SlotId>* box_in, Queue<SlotId>* lea
   in_.init(static_cast<uint32_t>((*ctx.cfg)[P::fetch_queue_entries]));
   max_outstanding_ = static_cast<uint32_t>((*ctx.cfg)[P::fetch_outstanding]);
   flight_.reserve(max_outstanding_);
+  flight_.set_lane((*ctx.cfg)[P::cache_nodes_hit_latency]);  // node and leaf-record hits
   done_inner_.reserve(max_outstanding_);
   done_leaf_.reserve(max_outstanding_);
 }

@@ -19,6 +19,8 @@ HashLookup::HashLookup(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), re
   for (ReadStage* s : {&d_, &t_}) {
     s->wait.reserve(slots);
     s->flight.reserve(slots);
+    // Reads come back after a cache hit, or the SRAM's latency.
+    s->flight.set_lane(sram_ ? sram_latency_ : c[P::cache_hash_hit_latency]);
   }
   done_.reserve(slots);
 }

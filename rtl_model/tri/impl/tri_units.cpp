@@ -13,6 +13,7 @@ TriFetch::TriFetch(UnitContext& ctx, Queue<SlotId>* test_in) : ctx_(ctx), test_(
   in_.init(static_cast<uint32_t>((*ctx.cfg)[P::tri_fetch_queue_entries]));
   max_outstanding_ = static_cast<uint32_t>((*ctx.cfg)[P::tri_fetch_outstanding]);
   flight_.reserve(max_outstanding_);
+  flight_.set_lane((*ctx.cfg)[P::cache_triangles_hit_latency]);
   done_.reserve(max_outstanding_);
 }
 
