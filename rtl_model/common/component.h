@@ -65,8 +65,8 @@ const char* stall_name(Stall s);
 /// the state set at cycle c holds until the next set(), so cycles the top
 /// level skips are counted exactly as if they had been ticked. A unit that
 /// operated in cycle c records its state for c and, as things stand, for
-/// c + 1 on (set_now_and_next): if nothing happens it is not operated in
-/// c + 1, and the state it would have computed there is already counted.
+/// c + 1 on (close_step): if nothing happens it is not operated in c + 1,
+/// and the state it would have computed there is already counted.
 /// Work counts from the cycle it is visible to the unit (an entry pushed in
 /// cycle c from c + 1), so the count does not depend on whether the unit
 /// operated before or after its producer in cycle c.
@@ -80,22 +80,23 @@ class Activity {
     const uint8_t st = state_of(occupied, stall);
     if (st != state_) change(now, st);
   }
-  /// set(now, ...) and then, from now + 1 on, the state the unit will be in
-  /// unless something happens (equal states: one interval).
-  void set_now_and_next(uint64_t now, bool occupied, Stall stall, bool next_occupied, Stall next_stall) {
-    set(now, occupied, stall);
-    set(now + 1, next_occupied, next_stall);
-  }
-  /// The end of a unit's step() in cycle `now`: the unit's state for `now`
-  /// and, as things stand, from now + 1 on (set_now_and_next), each read
-  /// once, then its next event, which it returns. `unit` (a final class, so
-  /// the calls inline) answers occupied(t), stall(t) and next_event_cycle().
+  /// The end of a unit's step() in cycle `now`: its next event, which it
+  /// returns, and its state for `now` and, as things stand, from now + 1 on
+  /// (two set()s). `unit` (a final class, so the calls inline)
+  /// answers occupied(t), stall(t) and next_event_cycle().
+  ///
+  /// When the next event is now + 1 the state from now + 1 on is not read:
+  /// the unit is operated in now + 1 whatever happens (wake-ups only lower
+  /// a next event, and none is earlier than now + 1), and that step sets
+  /// the state of now + 1 first, so the interval it would have opened is
+  /// empty. The sums are the same, and a step whose next event is the next
+  /// cycle (most steps of a walk's retries, for one) reads its state once:
+  /// the reads are about a tenth of the cycle model's host time.
   template <class Unit>
   [[gnu::always_inline]] uint64_t close_step(const Unit& unit, uint64_t now) {
-    const bool o0 = unit.occupied(now), o1 = unit.occupied(now + 1);
-    const Stall s0 = unit.stall(now), s1 = unit.stall(now + 1);
     const uint64_t next = unit.next_event_cycle();
-    set_now_and_next(now, o0, s0, o1, s1);
+    set(now, unit.occupied(now), unit.stall(now));
+    if (next != now + 1) set(now + 1, unit.occupied(now + 1), unit.stall(now + 1));
     return next;
   }
   void finish(uint64_t end) { change(end, state_of(false, Stall::None)); }

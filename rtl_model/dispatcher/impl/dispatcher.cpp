@@ -177,10 +177,11 @@ uint64_t Dispatcher::step(uint64_t cycle) {
     st = Stall::SlotsFull;
   else if (!wait_[kFetch].empty() || !wait_[kBacktrack].empty())
     st = blocked_ == Stall::None ? Stall::OutputFull : blocked_;
-  // Read the state once for the accounting and the next event, then store.
-  const Stall st1 = stall_from(cycle + 1);
+  // The state for the accounting, and from cycle + 1 on only when the next
+  // event is later (as in Activity::close_step).
   const uint64_t next = next_event_cycle();
-  act_.set_now_and_next(cycle, in_flight_ > 0, st, in_flight_ > 0, st1);
+  act_.set(cycle, in_flight_ > 0, st);
+  if (next != cycle + 1) act_.set(cycle + 1, in_flight_ > 0, stall_from(cycle + 1));
   return next;
 }
 
