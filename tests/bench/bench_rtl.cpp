@@ -94,7 +94,8 @@ int main(int argc, char** argv) {
     nlohmann::json all_stats = nlohmann::json::object();
     double worst = 1e300;
     if (!json)
-      std::printf("%-36s %10s %12s %10s %8s %14s\n", "method", "visits", "cycles", "cyc/ray", "cpu s", "visits/s");
+      std::printf("%-36s %10s %12s %10s %8s %14s %14s\n", "method", "visits", "cycles", "cyc/ray", "cpu s", "visits/s",
+                  "cycles/s");
     for (const Case& c : cases) {
       const std::string key = c.m == Method::Hash ? (c.blocks ? "hash" : "hash-none") : method_name(c.m);
       if (!only.empty() && only != key) continue;
@@ -113,6 +114,10 @@ int main(int argc, char** argv) {
       }
       const std::string name = c.m == Method::Hash ? fmt::format("hash[{}]", blocks_name(c.blocks)) : method_name(c.m);
       const double vps = r["node_visits_per_second"].get<double>();
+      // Simulated cycles per CPU second: the model's speed per cycle, which
+      // differs less between methods than its speed per visit (restart and
+      // parent need more cycles per visit).
+      const double cps = r["cycles"].get<double>() / std::max(r["sim_cpu_seconds"].get<double>(), 1e-9);
       if (!stats_out.empty()) {
         nlohmann::json sr = r;
         for (const char* k : {"sim_seconds", "sim_cpu_seconds", "node_visits_per_second"}) sr.erase(k);
@@ -126,17 +131,24 @@ int main(int argc, char** argv) {
                      {"sim_seconds", r["sim_seconds"]},
                      {"sim_cpu_seconds", r["sim_cpu_seconds"]},
                      {"node_visits_per_second", vps},
+                     {"cycles_per_second", cps},
                      {"cycles_operated", r["host"]["cycles_operated"]}});
       if (!json)
-        std::printf("%-36s %10llu %12llu %10.1f %8.3f %14.0f\n", name.c_str(),
+        std::printf("%-36s %10llu %12llu %10.1f %8.3f %14.0f %14.0f\n", name.c_str(),
                     static_cast<unsigned long long>(r["traversal"]["node_visits"].get<uint64_t>()),
                     static_cast<unsigned long long>(r["cycles"].get<uint64_t>()), r["cycles_per_ray"].get<double>(),
-                    r["sim_cpu_seconds"].get<double>(), vps);
+                    r["sim_cpu_seconds"].get<double>(), vps, cps);
     }
     if (!stats_out.empty()) {
-      std::ofstream f(stats_out);
-      if (!f) throw UserError("cannot write " + stats_out);
-      f << all_stats.dump(1) << "\n";
+      // Written beside, then renamed: no half-written file is left.
+      const std::string tmp = stats_out + ".tmp";
+      {
+        std::ofstream f(tmp);
+        if (!f) throw UserError("cannot write " + tmp);
+        f << all_stats.dump(1) << "\n";
+        if (!f.flush()) throw UserError("cannot write " + tmp);
+      }
+      if (std::rename(tmp.c_str(), stats_out.c_str()) != 0) throw UserError("cannot rename " + tmp + " to " + stats_out);
     }
     if (json) {
       std::cout << nlohmann::json{{"scene", scene_spec}, {"rays", batch.rays.size()}, {"results", out},
