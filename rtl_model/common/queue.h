@@ -24,7 +24,7 @@ namespace ts::rtl {
 
 /// `c ? a : b` with masks: for the selects the host would otherwise branch
 /// on, whose conditions are simulation data it mispredicts.
-inline uint64_t select(bool c, uint64_t a, uint64_t b) {
+inline uint64_t mask_select(bool c, uint64_t a, uint64_t b) {
   const uint64_t m = 0 - static_cast<uint64_t>(c);
   return (a & m) | (b & ~m);
 }
@@ -62,7 +62,7 @@ class Queue {
     if (i >= cap_) i -= cap_;
     buf_[i].v = v;
     buf_[i].visible = now + 1;
-    head_visible_ = select(size_ == 0, now + 1, head_visible_);
+    head_visible_ = mask_select(size_ == 0, now + 1, head_visible_);
     ++size_;
     // Lowered without a branch on whether it lowers (data: the host would
     // mispredict it); whether there is a consumer never changes.
@@ -81,7 +81,7 @@ class Queue {
     T v = buf_[head_].v;
     if (++head_ == cap_) head_ = 0;
     --size_;
-    head_visible_ = select(size_ == 0, std::numeric_limits<uint64_t>::max(), buf_[head_].visible);
+    head_visible_ = mask_select(size_ == 0, std::numeric_limits<uint64_t>::max(), buf_[head_].visible);
     if (pop_cycle_ != now) {
       pop_cycle_ = now;
       pops_ = 0;
@@ -335,7 +335,7 @@ class TimingWheel {
   // The lane's first cycle, or max when it is empty (the ring's head slot
   // is always there to read: no branch on emptiness).
   uint64_t lane_first() const {
-    return select(lane_.empty(), std::numeric_limits<uint64_t>::max(), lane_.head_slot().ready);
+    return mask_select(lane_.empty(), std::numeric_limits<uint64_t>::max(), lane_.head_slot().ready);
   }
   // The wheel's (or the far heap's) first entry.
   uint32_t wheel_top_index() const {

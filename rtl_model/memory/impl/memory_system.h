@@ -42,7 +42,7 @@ class MemorySystem final : public IMemory {
   MemReply access(const MemRequest& r, uint64_t now) override {
     CacheState& cs = caches_[cache_index(r.table)];
     TableStats& ts = tables_[static_cast<int>(r.table)];
-    if (cs.port_cycle == now && cs.port_used >= cs.ports) {
+    if (ports_taken(cs, now)) {
       ++ts.refused_port;
       return MemReply{0, MemRefusal::Port};
     }
@@ -78,7 +78,7 @@ class MemorySystem final : public IMemory {
   /// every cycle skip building its request while the port stays taken.
   bool refuse_if_port_taken(Table table, uint64_t now) {
     const CacheState& cs = caches_[cache_index(table)];
-    if (cs.port_cycle != now || cs.port_used < cs.ports) return false;
+    if (!ports_taken(cs, now)) return false;
     ++tables_[static_cast<int>(table)].refused_port;
     return true;
   }
@@ -114,6 +114,9 @@ class MemorySystem final : public IMemory {
   // access() past the port check and the common case (a one-line read hit):
   // misses, writes, requests across lines, no cache.
   MemReply access_rest(CacheState& cs, TableStats& ts, const MemRequest& r, uint64_t now);
+  // Whether every port of the cache was taken in cycle `now` (access() and
+  // refuse_if_port_taken() refuse then).
+  static bool ports_taken(const CacheState& cs, uint64_t now) { return cs.port_cycle == now && cs.port_used >= cs.ports; }
   // Counts a taken access on the cache's ports for cycle `now`.
   static void take_port(CacheState& cs, uint64_t now) {
     cs.port_used = (cs.port_cycle == now ? cs.port_used : 0u) + 1u;
