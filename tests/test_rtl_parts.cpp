@@ -47,11 +47,13 @@ TEST(RtlParts, TimingWheelGivesTheOrderOfATimedHeap) {
     uint64_t now = 0;
     uint32_t id = 0;
     for (int step = 0; step < 20000; ++step) {
-      // Add a few entries due soon, some far beyond the wheel, some a lane's latency ahead.
+      // Add a few entries: some far beyond the wheel, some a lane's latency
+      // ahead, some due within a few cycles of those (ties with the lane),
+      // some anywhere in the wheel.
       const int adds = static_cast<int>(rng() % 3);
       for (int k = 0; k < adds; ++k) {
         const uint32_t pick = rng() % 30;
-        const uint64_t d = pick < 3 ? 500 + rng() % 5000 : pick < 13 ? 4 : 1 + rng() % 12;
+        const uint64_t d = pick < 3 ? 500 + rng() % 5000 : pick < 12 ? 4 : pick < 21 ? 1 + rng() % 12 : 1 + rng() % 300;
         wheel.push(now + d, id, now);
         heap.push(now + d, id);
         ++id;

@@ -68,9 +68,8 @@ class Queue {
     // mispredict it); whether there is a consumer never changes.
     if (consumer_wake_) *consumer_wake_ = std::min(*consumer_wake_, now + 1);
   }
-  /// An entry the consumer may take in cycle `now`.
-  /// (Both tests without a branch between them: buf_[head_] is always there,
-  /// and a stale entry of an empty queue is masked by the size.)
+  /// An entry the consumer may take in cycle `now` (one compare: the head's
+  /// visible cycle is kept, max when the queue is empty).
   bool can_pop(uint64_t now) const { return head_visible_ <= now; }
   const T& front() const { return buf_[head_].v; }
   T pop(uint64_t now) {
@@ -227,9 +226,10 @@ class TimedHeap {
 
 /// Work that completes at a known cycle, like TimedHeap, for owners that
 /// take every entry out in the cycle it is ready (the model's units do: a
-/// reply's cycle is one of their events). Entries due within kBuckets cycles
-/// sit in a ring of per-cycle FIFOs found through a bitmap; later ones in a
-/// TimedHeap. Taken out in order of cycle, then of arrival, as from a
+/// reply's cycle is one of their events). Entries a fixed latency ahead
+/// (set_lane: cache hits) go to a FIFO lane; others due within kBuckets
+/// cycles sit in a ring of per-cycle FIFOs found through a bitmap, later ones
+/// in a TimedHeap. Taken out in order of cycle, then of arrival, as from a
 /// TimedHeap, at a fraction of the cost (no data-dependent sifting).
 template <class T>
 class TimingWheel {
@@ -252,6 +252,7 @@ class TimingWheel {
   bool empty() const { return size_ == 0; }
   uint32_t size() const { return size_; }
 
+  /// Adds an entry ready at `ready` (> now: after the owner's current cycle).
   void push(uint64_t ready, const T& v, uint64_t now) {
     TS_QUEUE_ASSERT(ready > now, "an entry must be ready after the cycle it is added in");
     ++size_;
@@ -289,7 +290,11 @@ class TimingWheel {
     wheel_min_ = std::min(wheel_min_, ready);
     wheel_top_ = std::min(wheel_min_, far_.top_ready());
   }
+  /// Cycle of the earliest entry; max when empty.
   uint64_t top_ready() const { return top_; }
+  /// Takes out the earliest entry; of entries of the same cycle, the one
+  /// that arrived first (an entry that waited beyond the wheel arrived before
+  /// any wheel entry of its cycle; lane and wheel are compared by arrival).
   T pop() {
     --size_;
     if (from_lane()) {
@@ -315,6 +320,7 @@ class TimingWheel {
     top_ = std::min(lane_first(), wheel_top_);
     return release(idx);
   }
+  /// The earliest entry (diagnostics), with its cycle.
   const T& top(uint64_t* ready) const {
     *ready = top_ready();
     if (from_lane()) return lane_.front().v;
