@@ -20,7 +20,6 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -33,6 +32,7 @@
 #include "rtl_model/model/model.h"
 #include "rtl_model/source/record.h"
 #include "scene/scene.h"
+#include "cli/common.h"
 
 int main(int argc, char** argv) {
   using namespace ts;
@@ -140,15 +140,7 @@ int main(int argc, char** argv) {
                     r["sim_cpu_seconds"].get<double>(), vps, cps);
     }
     if (!stats_out.empty()) {
-      // Written beside, then renamed: no half-written file is left.
-      const std::string tmp = stats_out + ".tmp";
-      {
-        std::ofstream f(tmp);
-        if (!f) throw UserError("cannot write " + tmp);
-        f << all_stats.dump(1) << "\n";
-        if (!f.flush()) throw UserError("cannot write " + tmp);
-      }
-      if (std::rename(tmp.c_str(), stats_out.c_str()) != 0) throw UserError("cannot rename " + tmp + " to " + stats_out);
+      write_file_atomic(stats_out, all_stats.dump(1) + "\n");
     }
     if (json) {
       std::cout << nlohmann::json{{"scene", scene_spec}, {"rays", batch.rays.size()}, {"results", out},
