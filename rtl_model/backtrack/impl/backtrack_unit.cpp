@@ -21,7 +21,8 @@ BacktrackUnit::BacktrackUnit(UnitContext& ctx, Queue<SlotId>* returns, Queue<Slo
   walk_flight_.reserve(slots);
   // Walk reads that hit: nodes and parent links (restart, parent), spilled
   // entries (stack).
-  walk_flight_.set_lane((*ctx.cfg)[ctx.trace->method == Method::Stack ? P::cache_stack_hit_latency : P::cache_nodes_hit_latency]);
+  const P hit = ctx.trace->method == Method::Stack ? P::cache_stack_hit_latency : P::cache_nodes_hit_latency;
+  walk_flight_.set_lane((*ctx.cfg)[hit]);
 }
 
 [[gnu::always_inline]] inline MemRequest BacktrackUnit::walk_read(SlotId id) const {

@@ -116,7 +116,9 @@ class MemorySystem final : public IMemory {
   MemReply access_rest(CacheState& cs, TableStats& ts, const MemRequest& r, uint64_t now);
   // Whether every port of the cache was taken in cycle `now` (access() and
   // refuse_if_port_taken() refuse then).
-  static bool ports_taken(const CacheState& cs, uint64_t now) { return cs.port_cycle == now && cs.port_used >= cs.ports; }
+  static bool ports_taken(const CacheState& cs, uint64_t now) {
+    return cs.port_cycle == now && cs.port_used >= cs.ports;
+  }
   // Counts a taken access on the cache's ports for cycle `now`.
   static void take_port(CacheState& cs, uint64_t now) {
     cs.port_used = (cs.port_cycle == now ? cs.port_used : 0u) + 1u;
