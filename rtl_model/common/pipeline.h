@@ -24,16 +24,21 @@ class Pipeline {
   /// An operation may enter in cycle `now`.
   bool can_issue(uint64_t now) const { return now >= next_issue_ && ops_.size() < depth_; }
   void issue(const T& v, uint64_t now) {
+    head_done_ = mask_select(ops_.empty(), now + latency_, head_done_);
     ops_.push({v, now + latency_});
     next_issue_ = now + interval_;
     ++issued_;
   }
   /// The oldest operation is done in cycle `now`.
-  bool head_done(uint64_t now) const { return !ops_.empty() && ops_.front().done <= now; }
+  bool head_done(uint64_t now) const { return head_done_ <= now; }
   const T& head() const { return ops_.front().v; }
   /// The cycle the oldest operation is done; kNever when empty.
-  uint64_t head_done_cycle() const { return ops_.empty() ? kNever : ops_.front().done; }
-  T retire() { return ops_.pop().v; }
+  uint64_t head_done_cycle() const { return head_done_; }
+  T retire() {
+    const T v = ops_.pop().v;
+    head_done_ = mask_select(ops_.empty(), kNever, ops_.head_slot().done);
+    return v;
+  }
   /// The first cycle an issue can happen, given room.
   uint64_t next_issue() const { return next_issue_; }
   bool full() const { return ops_.size() >= depth_; }
@@ -46,6 +51,9 @@ class Pipeline {
   };
   Fifo<Op> ops_;
   uint64_t latency_ = 1, interval_ = 1, next_issue_ = 0, issued_ = 0;
+  /// The oldest operation's done cycle, kNever when empty: what every poll
+  /// of head_done() reads, kept so that it is one compare.
+  uint64_t head_done_ = kNever;
   uint32_t depth_ = 1;
 };
 

@@ -78,7 +78,8 @@ class Queue {
     // a cycle), so only then does the room freed here wake the producers.
     const bool was_full = !can_push(now);
     T v = buf_[head_].v;
-    if (++head_ == cap_) head_ = 0;
+    ++head_;
+    head_ = head_ == cap_ ? 0u : head_;
     --size_;
     head_visible_ = mask_select(size_ == 0, std::numeric_limits<uint64_t>::max(), buf_[head_].visible);
     if (pop_cycle_ != now) {

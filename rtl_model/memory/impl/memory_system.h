@@ -117,7 +117,7 @@ class MemorySystem final : public IMemory {
   // Whether every port of the cache was taken in cycle `now` (access() and
   // refuse_if_port_taken() refuse then).
   static bool ports_taken(const CacheState& cs, uint64_t now) {
-    return cs.port_cycle == now && cs.port_used >= cs.ports;
+    return (cs.port_cycle == now) & (cs.port_used >= cs.ports);
   }
   // Counts a taken access on the cache's ports for cycle `now`.
   static void take_port(CacheState& cs, uint64_t now) {
