@@ -66,7 +66,9 @@ nlohmann::json without_host(nlohmann::json j) {
 
 TEST(RtlReplay, TraceFileSourceGivesTheSameResultsAsMemory) {
   for (Method m : {Method::Hash, Method::Stack}) {
-    auto f = write_trace(m, kBlockPostponed | kBlockUncle, 300, 64);  // several chunks
+    // Chunks of 8 rays: 32 ray slots hold rays of several chunks at once (the
+    // source keeps each alive while a slot reads its events).
+    auto f = write_trace(m, kBlockPostponed | kBlockUncle, 300, 8);
     const TraceReader reader(f->path.string());
     ASSERT_GT(reader.chunk_count(), 1u);
     TraceRaySource src(reader);

@@ -117,14 +117,17 @@ class TraceStore final : public RayStore {
 class TraceRangeSource final : public RaySource {
  public:
   TraceRangeSource(const TraceStore& s, uint64_t begin, uint64_t end) : s_(s), next_(begin), end_(end) {}
-  bool next(RayRecord& rec, std::vector<Event>& events) override {
+  bool next(RayRecord& rec, std::vector<Event>& events) override { return next_copied(*this, rec, events); }
+  /// No copy: the events stay in the store's chunk, which `keep` holds.
+  bool next_view(RayRecord& rec, std::span<const Event>& events, std::shared_ptr<const void>& keep,
+                 std::vector<Event>&) override {
     if (next_ >= end_) return false;
     if (!chunk_ || next_ < chunk_->first_ray || next_ >= chunk_->first_ray + chunk_->rays.size())
       chunk_ = s_.chunk_of(next_);
     const std::size_t i = next_ - chunk_->first_ray;
     rec = chunk_->rays[i];
-    const auto evs = chunk_->events_of(i);
-    events.assign(evs.begin(), evs.end());
+    events = chunk_->events_of(i);
+    keep = chunk_;
     ++next_;
     return true;
   }

@@ -3,6 +3,7 @@
 // the address map, the slot table (each ray's registers and events), the
 // memory system, and the progress counter the watchdog reads.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,7 +32,11 @@ struct UnitContext {
   const TraceInfo* trace = nullptr;
   const AddressMap* amap = nullptr;
   std::vector<Slot> slots;                 ///< the slot table, unit.ray_slots entries
-  std::vector<std::vector<Event>> events;  ///< the events of the ray in each slot
+  /// Per slot: the copy of its ray's events when the source copies them
+  /// (Slot::events points there, or into the source's storage), and what
+  /// keeps the source's storage alive.
+  std::vector<std::vector<Event>> events;
+  std::vector<std::shared_ptr<const void>> keep;
   IMemory* memory = nullptr;
   MemorySystem* mem = nullptr;  ///< the same memory system by its type (set by the Unit)
   /// When set, the dispatcher notes each ray's timing, indexed by its place

@@ -39,6 +39,7 @@ struct Slot {
 
   // Event cursor: the next event to interpret.
   uint32_t ev = 0, ev_count = 0;
+  const Event* events = nullptr;  ///< the ray's ev_count events (RaySource::next_view)
 
   // The current operation.
   uint32_t op_ev = 0;           ///< Leaf: first TriTest event; Backtrack: first walk event

@@ -26,6 +26,7 @@ Unit::Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widt
   ctx_.amap = &amap_;
   ctx_.slots.assign(slots, Slot{});
   ctx_.events.resize(slots);
+  ctx_.keep.resize(slots);
   memory_ = std::make_unique<MemorySystem>(cfg_);
   ctx_.memory = memory_.get();
   ctx_.mem = static_cast<MemorySystem*>(memory_.get());

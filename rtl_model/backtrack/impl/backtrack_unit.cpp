@@ -27,7 +27,7 @@ BacktrackUnit::BacktrackUnit(UnitContext& ctx, Queue<SlotId>* returns, Queue<Slo
 
 [[gnu::always_inline]] inline MemRequest BacktrackUnit::walk_read(SlotId id) const {
   const Slot& s = ctx_.slots[id];
-  const Event* ev = ctx_.events[id].data();
+  const Event* ev = s.events;
   MemRequest r;
   r.slot = id;
   switch (s.src) {

@@ -26,10 +26,17 @@ Dispatcher::Dispatcher(UnitContext& ctx, FunctionalCheck& check, RaySource& sour
 }
 
 void Dispatcher::stage_next() {
-  staged_ = source_.next(staged_rec_, staged_events_);
-  if (staged_ && staged_rec_.event_count != staged_events_.size())
+  staged_ = source_.next_view(staged_rec_, staged_view_, staged_keep_, staged_events_);
+  if (staged_ && staged_rec_.event_count != staged_view_.size())
     throw UserError(fmt::format("ray {}: its record says {} events, the source gave {}", next_ray_,
-                                staged_rec_.event_count, staged_events_.size()));
+                                staged_rec_.event_count, staged_view_.size()));
+  // The ray's first events are read when it is loaded, some cycles from now:
+  // brought into the cache meanwhile (a copy used to do that).
+  if (staged_ && !staged_view_.empty()) {
+    const char* p = reinterpret_cast<const char*>(staged_view_.data());
+    const std::size_t bytes = staged_view_.size_bytes();
+    for (std::size_t off = 0; off < bytes && off < 2048; off += 64) __builtin_prefetch(p + off);
+  }
 }
 
 // try_send, route, stall_from and next_event_cycle run for every result the
@@ -91,6 +98,7 @@ void Dispatcher::retire(SlotId id, uint64_t now) {
     (*ctx_.timings)[s.ray] = {s.dispatch_cycle, now};
   }
   ctx_.enter(id, Where::Free, now);
+  ctx_.keep[id].reset();
   free_.push(id);
   --in_flight_;
   ++retired_;
@@ -104,8 +112,12 @@ void Dispatcher::admit(uint64_t now) {
   s.ray = next_ray_++;
   s.rec_prim = staged_rec_.prim;
   s.rec_status = staged_rec_.status;
-  ctx_.events[id].swap(staged_events_);
-  s.ev_count = static_cast<uint32_t>(ctx_.events[id].size());
+  // A copy moves into the slot's buffer (a swap: the view stays valid); a
+  // view into the source stays where it is, kept alive by the slot.
+  if (staged_view_.data() == staged_events_.data()) ctx_.events[id].swap(staged_events_);
+  ctx_.keep[id] = std::move(staged_keep_);
+  s.events = staged_view_.data();
+  s.ev_count = static_cast<uint32_t>(staged_view_.size());
   s.dispatch_cycle = now;
   s.where = Where::Dispatcher;
   s.since = now;
@@ -113,7 +125,7 @@ void Dispatcher::admit(uint64_t now) {
   max_in_flight_ = std::max(max_in_flight_, in_flight_);
   ++ctx_.progress;
   stage_next();
-  route(id, check_.begin(id, s, ctx_.events[id].data()), now);
+  route(id, check_.begin(id, s, s.events), now);
 }
 
 [[gnu::always_inline]] inline Stall Dispatcher::stall_from(uint64_t t) const {
@@ -162,7 +174,8 @@ uint64_t Dispatcher::step(uint64_t cycle) {
     const SlotId id = returns_.pop(cycle);
     ++ctx_.progress;
     ++decisions_;
-    route(id, check_.next(id, ctx_.slots[id], ctx_.events[id].data()), cycle);
+    Slot& s = ctx_.slots[id];
+    route(id, check_.next(id, s, s.events), cycle);
   }
   slots_stall_ = false;
   for (uint32_t k = 0; k < rays_per_cycle_ && staged_; ++k) {

@@ -61,7 +61,9 @@ class Dispatcher final : public IDispatcher {
 
   // The next ray, read ahead so the dispatcher knows whether one waits.
   RayRecord staged_rec_{};
-  std::vector<Event> staged_events_;
+  std::span<const Event> staged_view_;
+  std::shared_ptr<const void> staged_keep_;
+  std::vector<Event> staged_events_;  ///< the copy, for a source that copies
   bool staged_ = false;
   uint64_t next_ray_ = 0;
 

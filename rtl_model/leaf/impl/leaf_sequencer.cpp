@@ -61,7 +61,7 @@ uint64_t LeafSequencer::step(uint64_t c) {
         ++moved;
       }
     } else if (tri_->can_push(c)) {
-      const Event& e = ctx_.events[id][s.op_ev + s.step];
+      const Event& e = s.events[s.op_ev + s.step];
       tri_->push(TriOp{id, static_cast<uint32_t>(e.ref)}, c);
       ++s.step;
       ++tris_;
