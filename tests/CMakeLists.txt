@@ -21,3 +21,16 @@ foreach(src ${TRAILSIM_TEST_SOURCES})
   endif()
   gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The benchmark programs are not tests, but how they refuse bad arguments is
+# checked (they exit before any scene is built): the message, and a non-zero exit.
+if(TARGET bench_rtl)
+  add_test(NAME BenchRtl.RefusesAnUnknownMethod COMMAND bench_rtl --only foo)
+  set_tests_properties(BenchRtl.RefusesAnUnknownMethod PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "bench_rtl: error: --only foo: no such method")
+  add_test(NAME BenchRtl.RefusesANonNumber COMMAND bench_rtl --rays-width abc)
+  set_tests_properties(BenchRtl.RefusesANonNumber PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "bench_rtl: error: --rays-width wants a whole number from 1 to 16384, got 'abc'")
+  add_test(NAME BenchRtl.BadArgumentsExitNonZero COMMAND bench_rtl --repeat 0)
+  set_tests_properties(BenchRtl.BadArgumentsExitNonZero PROPERTIES LABELS unit WILL_FAIL TRUE)
+endif()

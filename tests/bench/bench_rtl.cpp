@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -34,6 +35,37 @@
 #include "scene/scene.h"
 #include "cli/common.h"
 
+namespace {
+
+[[noreturn]] void usage(const char* why, int code) {
+  if (code) std::fprintf(stderr, "bench_rtl: error: %s\n", why);
+  std::fprintf(code ? stderr : stdout,
+               "usage: bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--only METHOD] [--json]\n"
+               "                 [--stats-out FILE]\n"
+               "  METHOD: stack, restart, parent, hash (uncle, grand_uncle, postponed) or hash-none\n"
+               "  --stats-out FILE: every method's full statistics, less host timings, as JSON\n");
+  std::exit(code);
+}
+
+// The host's processor and its clock, as the kernel names them: the speed
+// is that core's.
+std::string host_cpu() {
+  std::ifstream f("/proc/cpuinfo");
+  std::string model = "unknown", mhz;
+  auto field = [](const std::string& line) {
+    const auto c = line.find(':');
+    const auto b = c == std::string::npos ? std::string::npos : line.find_first_not_of(" \t", c + 1);
+    return b == std::string::npos ? std::string() : line.substr(b);
+  };
+  for (std::string line; std::getline(f, line) && line.find_first_not_of(" \t") != std::string::npos;) {
+    if (line.rfind("model name", 0) == 0) model = field(line);
+    if (line.rfind("cpu MHz", 0) == 0) mhz = field(line);
+  }
+  return mhz.empty() ? model : fmt::format("{} at {} MHz", model, mhz);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace ts;
   std::string scene_spec = "default";
@@ -42,30 +74,43 @@ int main(int argc, char** argv) {
   int repeat = 3;
   std::string stats_out;
   std::string only;  // stack, restart, parent, hash (default blocks) or hash-none; empty: all
+  auto value = [&](int& i) -> std::string {
+    if (i + 1 >= argc) usage(fmt::format("{} needs a value", argv[i]).c_str(), 2);
+    return argv[++i];
+  };
+  auto number = [&](int& i, unsigned long lo, unsigned long hi) -> unsigned long {
+    const std::string flag = argv[i], v = value(i);
+    char* end = nullptr;
+    const unsigned long n = std::strtoul(v.c_str(), &end, 10);
+    if (v.empty() || *end || n < lo || n > hi)
+      usage(fmt::format("{} wants a whole number from {} to {}, got '{}'", flag, lo, hi, v).c_str(), 2);
+    return n;
+  };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json") {
       json = true;
-    } else if (a == "--rays-width" && i + 1 < argc) {
-      width = static_cast<uint32_t>(std::stoul(argv[++i]));
-    } else if (a == "--rays-height" && i + 1 < argc) {
-      height = static_cast<uint32_t>(std::stoul(argv[++i]));
-    } else if (a == "--only" && i + 1 < argc) {
-      only = argv[++i];
-    } else if (a == "--stats-out" && i + 1 < argc) {
-      stats_out = argv[++i];
-    } else if (a == "--repeat" && i + 1 < argc) {
-      repeat = std::max(1, std::stoi(argv[++i]));
+    } else if (a == "--rays-width") {
+      width = static_cast<uint32_t>(number(i, 1, 16384));
+    } else if (a == "--rays-height") {
+      height = static_cast<uint32_t>(number(i, 1, 16384));
+    } else if (a == "--only") {
+      only = value(i);
+      if (only != "stack" && only != "restart" && only != "parent" && only != "hash" && only != "hash-none")
+        usage(fmt::format("--only {}: no such method", only).c_str(), 2);
+    } else if (a == "--stats-out") {
+      stats_out = value(i);
+    } else if (a == "--repeat") {
+      repeat = static_cast<int>(number(i, 1, 1000));
     } else if (a == "-h" || a == "--help") {
-      std::printf("usage: bench_rtl [SCENE] [--rays-width W] [--rays-height H] [--repeat R] [--only METHOD] [--json]\n"
-                  "                 [--stats-out FILE]\n"
-                  "  METHOD: stack, restart, parent, hash (uncle, grand_uncle, postponed) or hash-none\n"
-                  "  --stats-out FILE: every method's full statistics, less host timings, as JSON\n");
-      return 0;
+      usage("", 0);
+    } else if (!a.empty() && a[0] == '-') {
+      usage(fmt::format("unknown option {}", a).c_str(), 2);
     } else {
       scene_spec = a;
     }
   }
+  const std::string cpu = host_cpu();
   try {
     const Scene scene = load_scene(scene_spec);
     BuildOptions bo;
@@ -78,8 +123,8 @@ int main(int argc, char** argv) {
     ro.height = height;
     const RayBatch batch = make_rays(RayType::Primary, scene, bvh, view, ro);
     if (!json)
-      std::printf("scene %s: %zu triangles, depth %u; %zu primary rays\n", scene_spec.c_str(), scene.triangle_count(),
-                  bvh.depth, batch.rays.size());
+      std::printf("scene %s: %zu triangles, depth %u; %zu primary rays; host %s\n", scene_spec.c_str(),
+                  scene.triangle_count(), bvh.depth, batch.rays.size(), cpu.c_str());
 
     struct Case {
       Method m;
@@ -143,7 +188,7 @@ int main(int argc, char** argv) {
       write_file_atomic(stats_out, all_stats.dump(1) + "\n");
     }
     if (json) {
-      std::cout << nlohmann::json{{"scene", scene_spec}, {"rays", batch.rays.size()}, {"results", out},
+      std::cout << nlohmann::json{{"scene", scene_spec}, {"rays", batch.rays.size()}, {"host_cpu", cpu}, {"results", out},
                                   {"min_node_visits_per_second", worst}, {"target", 5e6}}
                        .dump(2)
                 << "\n";
