@@ -12,24 +12,20 @@ TraceRaySource::TraceRaySource(const TraceReader& reader, uint64_t limit) : read
   total_ = limit ? std::min(limit, n) : n;
 }
 
-bool TraceRaySource::next(RayRecord& rec, std::vector<Event>& events) { return next_copied(*this, rec, events); }
-
-bool TraceRaySource::next_view(RayRecord& rec, std::span<const Event>& events, std::shared_ptr<const void>& keep,
-                               std::vector<Event>&) {
+bool TraceRaySource::next(RayRecord& rec, std::vector<Event>& events) {
   if (given_ >= total_) return false;
-  while (!have_chunk_ || in_chunk_ >= chunk_->rays.size()) {
+  while (!have_chunk_ || in_chunk_ >= chunk_.rays.size()) {
     if (next_chunk_ >= reader_.chunk_count()) return false;
-    if (!chunk_ || chunk_.use_count() > 1) chunk_ = std::make_shared<TraceChunk>();
-    reader_.read_chunk(next_chunk_++, *chunk_);
+    reader_.read_chunk(next_chunk_++, chunk_);
     in_chunk_ = 0;
     have_chunk_ = true;
   }
-  rec = chunk_->rays[in_chunk_];
-  events = chunk_->events_of(in_chunk_);
-  if (rec.event_count != events.size())
+  rec = chunk_.rays[in_chunk_];
+  const auto ev = chunk_.events_of(in_chunk_);
+  if (rec.event_count != ev.size())
     throw UserError(fmt::format("trace: ray {} says it has {} events but its chunk holds {}", given_, rec.event_count,
-                                events.size()));
-  keep = chunk_;
+                                ev.size()));
+  events.assign(ev.begin(), ev.end());
   ++in_chunk_;
   ++given_;
   return true;
