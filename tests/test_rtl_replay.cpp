@@ -66,8 +66,9 @@ nlohmann::json without_host(nlohmann::json j) {
 
 TEST(RtlReplay, TraceFileSourceGivesTheSameResultsAsMemory) {
   for (Method m : {Method::Hash, Method::Stack}) {
-    // Chunks of 8 rays: 32 ray slots hold rays of several chunks at once (the
-    // source keeps each alive while a slot reads its events).
+    // Chunks of 8 rays: 32 ray slots hold rays of several chunks at once, so
+    // the source's chunk buffer is decoded into again while slots hold rays
+    // of the chunks before (their events must be the slots' own).
     auto f = write_trace(m, kBlockPostponed | kBlockUncle, 300, 8);
     const TraceReader reader(f->path.string());
     ASSERT_GT(reader.chunk_count(), 1u);
