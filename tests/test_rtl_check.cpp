@@ -267,6 +267,13 @@ TEST(RtlCheck, SkippingMatchesTickingOnAnEmbreeTree) {
                                {"tri", {{"latency", 1}, {"queue_entries", 1}, {"fetch_queue_entries", 1}}},
                                {"dispatcher", {{"width", 1}, {"rays_per_cycle", 2}}},
                                {"memory", {{"latency", 3}, {"bytes_per_cycle", 1}}}};
+  // Pipelines that empty before they may issue again: work arrives while a
+  // unit holds nothing and cannot take it yet, which its next event must
+  // still include (its state changes then; Queue::arrival_after).
+  const nlohmann::json gappy = {{"box", {{"latency", 1}, {"issue_interval", 5}}},
+                                {"tri", {{"latency", 1}, {"issue_interval", 5}}},
+                                {"hash", {{"latency", 1}, {"issue_interval", 20}}},
+                                {"backtrack", {{"latency", 1}}}};
   for (Method m : {Method::Hash, Method::Stack, Method::Parent, Method::Restart}) {
     TraversalParams prm;
     prm.method = m;
@@ -274,7 +281,7 @@ TEST(RtlCheck, SkippingMatchesTickingOnAnEmbreeTree) {
     Workload w;
     record_rays(s.view, std::span<const Ray>(s.rays).first(120), prm, w.source);
     w.header = header_for(s.view, prm, "primary");
-    for (const nlohmann::json& base : {nlohmann::json::object(), cramped, slow}) {
+    for (const nlohmann::json& base : {nlohmann::json::object(), cramped, slow, gappy}) {
       nlohmann::json a = base, b = base;
       a["sim"]["fast_forward"] = 1;
       b["sim"]["fast_forward"] = 0;

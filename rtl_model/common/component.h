@@ -7,6 +7,8 @@
 #include <limits>
 #include <string>
 
+#include "core/error.h"
+
 namespace ts::rtl {
 
 class StatSet;
@@ -64,9 +66,9 @@ const char* stall_name(Stall s);
 /// Interval accounting for a unit whose state only changes when it operates:
 /// the state set at cycle c holds until the next set(), so cycles the top
 /// level skips are counted exactly as if they had been ticked. A unit that
-/// operated in cycle c records its state for c and, as things stand, for
-/// c + 1 on (close_step): if nothing happens it is not operated in c + 1,
-/// and the state it would have computed there is already counted.
+/// operated in cycle c records its state from c on (close_step): its state
+/// changes only at its next event, or in a cycle a neighbour wakes it for,
+/// and it is operated there.
 /// Work counts from the cycle it is visible to the unit (an entry pushed in
 /// cycle c from c + 1), so the count does not depend on whether the unit
 /// operated before or after its producer in cycle c.
@@ -81,22 +83,28 @@ class Activity {
     if (st != state_) change(now, st);
   }
   /// The end of a unit's step() in cycle `now`: its next event, which it
-  /// returns, and its state for `now` and, as things stand, from now + 1 on
-  /// (two set()s). `unit` (a final class, so the calls inline)
-  /// answers occupied(t), stall(t) and next_event_cycle().
+  /// returns, and its state from `now` on (one set()). `unit` (a final
+  /// class, so the calls inline) answers occupied(t), stall(t) and
+  /// next_event_cycle().
   ///
-  /// When the next event is now + 1 the state from now + 1 on is not read:
-  /// the unit is operated in now + 1 whatever happens (wake-ups only lower
-  /// a next event, and none is earlier than now + 1), and that step sets
-  /// the state of now + 1 first, so the interval it would have opened is
-  /// empty. The sums are the same, and a step whose next event is the next
-  /// cycle (most steps of a walk's retries, for one) reads its state once:
-  /// the reads are about a tenth of the cycle model's host time.
+  /// The state set holds until the unit's next step, and so is also its
+  /// state in the cycles skipped before it: by next_event_cycle()'s contract
+  /// the unit's state changes at no cycle before its next event unless a
+  /// neighbour's queue wakes it for that cycle (a push into its input, a
+  /// pop from its full output). Each unit's next event therefore includes
+  /// the cycle its input's next entry becomes visible (Queue::arrival_after),
+  /// even when it cannot take that entry yet. Debug builds check that the
+  /// state one cycle on is the same whenever the next event is later; the
+  /// check's reads were about a twentieth of the cycle model's host time.
   template <class Unit>
   [[gnu::always_inline]] uint64_t close_step(const Unit& unit, uint64_t now) {
     const uint64_t next = unit.next_event_cycle();
     set(now, unit.occupied(now), unit.stall(now));
-    if (next != now + 1) set(now + 1, unit.occupied(now + 1), unit.stall(now + 1));
+#ifndef NDEBUG
+    if (next != now + 1)
+      TS_ASSERT(state_of(unit.occupied(now + 1), unit.stall(now + 1)) == state_,
+                "a unit's state changes in the cycle after its step, before its next event (next_event_cycle misses it)");
+#endif
     return next;
   }
   void finish(uint64_t end) { change(end, state_of(false, Stall::None)); }

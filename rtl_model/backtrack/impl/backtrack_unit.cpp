@@ -88,6 +88,8 @@ BacktrackUnit::BacktrackUnit(UnitContext& ctx, Queue<SlotId>* returns, Queue<Slo
   if (!to_ret_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
   if (!to_hash_.empty() && hash_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
   if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
+  // (The arrival of work is in the term above: the compute pipeline takes one
+  // a cycle, and while it is full the unit holds work anyway.)
   return n;
 }
 

@@ -31,6 +31,7 @@ BoxTest::BoxTest(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), out_(ret
       n = now_ + 1;
   }
   if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
+  n = std::min(n, in_.arrival_after(now_));  // accounting: work arrives (Activity::close_step)
   return n;
 }
 

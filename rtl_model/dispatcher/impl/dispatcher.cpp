@@ -191,8 +191,10 @@ uint64_t Dispatcher::step(uint64_t cycle) {
     st = Stall::SlotsFull;
   else if (!wait_[kFetch].empty() || !wait_[kBacktrack].empty())
     st = blocked_ == Stall::None ? Stall::OutputFull : blocked_;
-  // The state for the accounting, and from cycle + 1 on only when the next
-  // event is later (as in Activity::close_step).
+  // The state for the accounting: in this cycle what the step met (the
+  // first refusal of a waiting ray), and from cycle + 1 on, when the next
+  // event is later, what stall_from() reads (unlike the units that end with
+  // Activity::close_step, whose state is read the same way in both).
   const uint64_t next = next_event_cycle();
   act_.set(cycle, in_flight_ > 0, st);
   if (next != cycle + 1) act_.set(cycle + 1, in_flight_ > 0, stall_from(cycle + 1));

@@ -39,6 +39,7 @@ NodeFetch::NodeFetch(UnitContext& ctx, Queue<SlotId>* box_in, Queue<SlotId>* lea
   if (!done_leaf_.empty() && leaf_->can_push(now_ + 1)) n = now_ + 1;
   if (!in_.empty() && outstanding_ < max_outstanding_)
     n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
+  n = std::min(n, in_.arrival_after(now_));  // accounting: work arrives (Activity::close_step)
   return n;
 }
 

@@ -82,6 +82,7 @@ void HashLookup::issue(ReadStage& st, Table table, uint64_t now) {
   if (!t_.wait.empty()) n = std::min(n, std::max(now_ + 1, sram_ ? 0 : t_.retry_at));
   if (!done_.empty() && ret_->can_push(now_ + 1)) n = std::min(n, now_ + 1);
   if (!in_.empty() && !arith_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), arith_.next_issue()}));
+  n = std::min(n, in_.arrival_after(now_));  // accounting: work arrives (Activity::close_step)
   return n;
 }
 

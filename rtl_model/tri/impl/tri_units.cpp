@@ -35,6 +35,7 @@ TriFetch::TriFetch(UnitContext& ctx, Queue<SlotId>* test_in) : ctx_(ctx), test_(
   if (!done_.empty() && test_->can_push(now_ + 1)) n = now_ + 1;
   if (!in_.empty() && outstanding_ < max_outstanding_)
     n = std::min(n, std::max({now_ + 1, in_.head_visible(), retry_at_}));
+  n = std::min(n, in_.arrival_after(now_));  // accounting: work arrives (Activity::close_step)
   return n;
 }
 
@@ -125,6 +126,7 @@ TriTest::TriTest(UnitContext& ctx, Queue<SlotId>* returns) : ctx_(ctx), out_(ret
     }
   }
   if (!in_.empty() && !pipe_.full()) n = std::min(n, std::max({now_ + 1, in_.head_visible(), pipe_.next_issue()}));
+  n = std::min(n, in_.arrival_after(now_));  // accounting: work arrives (Activity::close_step)
   return n;
 }
 
