@@ -98,10 +98,17 @@ uint64_t Unit::run(const RunOptions& opt) {
   const std::size_t n = order_.size();
   uint64_t* next = next_.data();
   for (;;) {
+    // Whether a component that operated has its next event in the next
+    // cycle: then that is the loop's next cycle (every entry is later than
+    // this one), without the minimum over all entries.
+    bool soon = false;
     if (fast_forward) {
       // Only the components whose next event is due, in order_'s order.
-      auto step = [cycle, next](auto* c, int i) {
-        if (next[i] <= cycle) next[i] = c->step(cycle);
+      auto step = [cycle, next, &soon](auto* c, int i) {
+        if (next[i] <= cycle) {
+          next[i] = c->step(cycle);
+          soon |= next[i] == cycle + 1;
+        }
       };
       step(disp_, 0);
       step(fetch_, 1);
@@ -122,7 +129,7 @@ uint64_t Unit::run(const RunOptions& opt) {
     }
     if (disp_->finished()) break;
     uint64_t next_cycle = cycle + 1;
-    if (fast_forward) {
+    if (fast_forward && !soon) {
       // Branch-free minimum of the nine entries (the memory system's is kNever).
       next_cycle = std::min(std::min(std::min(next[0], next[1]), std::min(next[2], next[3])),
                             std::min(std::min(next[4], next[5]), std::min(next[6], std::min(next[7], next[8]))));
