@@ -82,6 +82,9 @@ BacktrackUnit::BacktrackUnit(UnitContext& ctx, Queue<SlotId>* returns, Queue<Slo
 }
 
 [[gnu::always_inline]] inline uint64_t BacktrackUnit::next_event_cycle() const {
+  // Every term is after now_; a walk that retries its read in the next
+  // cycle (behind a busy node fetch, most steps of a walk) ends the search.
+  if (!walk_wait_.empty() && retry_at_ <= now_ + 1) return now_ + 1;
   uint64_t n = walk_flight_.top_ready();
   if (!pipe_.empty()) n = std::min(n, std::max(now_ + 1, pipe_.head_done_cycle()));
   if (!walk_wait_.empty()) n = std::min(n, std::max(now_ + 1, retry_at_));
