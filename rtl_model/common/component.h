@@ -94,8 +94,8 @@ class Activity {
   /// pop from its full output). Each unit's next event therefore includes
   /// the cycle its input's next entry becomes visible (Queue::arrival_after),
   /// even when it cannot take that entry yet. Debug builds check that the
-  /// state one cycle on is the same whenever the next event is later; the
-  /// check's reads were about a twentieth of the cycle model's host time.
+  /// state one cycle on is the same whenever the next event is later (in
+  /// release builds those reads had cost about 4% of the host time).
   template <class Unit>
   [[gnu::always_inline]] uint64_t close_step(const Unit& unit, uint64_t now) {
     const uint64_t next = unit.next_event_cycle();
