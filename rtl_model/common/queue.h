@@ -96,7 +96,9 @@ class Queue {
   /// The cycle after `now` at which an entry becomes visible to the consumer
   /// (max when none does): it changes the consumer's accounting (it holds
   /// work from then), even when the consumer cannot take it yet.
-  uint64_t arrival_after(uint64_t now) const { return head_visible_ > now ? head_visible_ : ~0ull; }
+  uint64_t arrival_after(uint64_t now) const {
+    return head_visible_ > now ? head_visible_ : std::numeric_limits<uint64_t>::max();
+  }
   /// The i-th entry from the head (diagnostics).
   const T& at(uint32_t i) const {
     uint32_t j = head_ + i;

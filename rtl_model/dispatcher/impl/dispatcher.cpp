@@ -31,9 +31,9 @@ void Dispatcher::stage_next() {
     throw UserError(fmt::format("ray {}: its record says {} events, the source gave {}", next_ray_,
                                 staged_rec_.event_count, staged_view_.size()));
   // The ray's first events are read when it is loaded, some cycles from now:
-  // brought into the cache meanwhile (a view's events are read cold; a copy
-  // is in the cache already).
-  if (staged_ && !staged_view_.empty()) {
+  // a view's are brought into the cache meanwhile (they are read cold; a
+  // copy, in staged_events_, is in the cache already).
+  if (staged_ && !staged_view_.empty() && staged_view_.data() != staged_events_.data()) {
     const char* p = reinterpret_cast<const char*>(staged_view_.data());
     const std::size_t bytes = staged_view_.size_bytes();
     for (std::size_t off = 0; off < bytes && off < 2048; off += 64) __builtin_prefetch(p + off);
