@@ -75,12 +75,14 @@ const char* stall_name(Stall s);
 class Activity {
  public:
   /// From cycle `now` on the unit holds work (`occupied`) and, when `stall`
-  /// is not None, cannot advance it for that reason. Setting the state the
-  /// unit is already in changes nothing (the interval goes on), so the
-  /// counters are only touched when the state changes.
+  /// is not None, cannot advance it for that reason. The interval held so far
+  /// is closed on every call, also when the state stays the same: its cycles
+  /// then go to the same counters as when it goes on, and the call has no
+  /// branch on whether the state changed (data: in cachegrind's branch
+  /// model a third of the backtrack unit's steps mispredicted it; 2.5% of
+  /// the host time for the restart method).
   void set(uint64_t now, bool occupied, Stall stall) {
-    const uint8_t st = state_of(occupied, stall);
-    if (st != state_) change(now, st);
+    change(now, state_of(occupied, stall));
   }
   /// The end of a unit's step() in cycle `now`: its next event, which it
   /// returns, and its state from `now` on (one set()). `unit` (a final

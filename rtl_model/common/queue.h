@@ -79,7 +79,8 @@ class Queue {
     const bool was_full = !can_push(now);
     T v = buf_[head_].v;
     ++head_;
-    head_ = head_ == cap_ ? 0u : head_;
+    // The wrap with a mask: GCC made a branch of the select `head_ == cap_ ? 0 : head_`.
+    head_ -= cap_ & (0u - static_cast<uint32_t>(head_ == cap_));
     --size_;
     head_visible_ = mask_select(size_ == 0, std::numeric_limits<uint64_t>::max(), buf_[head_].visible);
     if (pop_cycle_ != now) {
