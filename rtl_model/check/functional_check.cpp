@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "core/platform.h"
 #include "golden/stats.h"
+#include "rtl_model/common/queue.h"
 
 namespace ts::rtl {
 
@@ -226,12 +227,11 @@ OpKind FunctionalCheck::next(SlotId id, Slot& s, const Event* ev) {
       } else {
         if (log2_floor64(s.key) + 1 > t_.depth && t_.depth < 64)
           fail(s, id, ev, s.ev - 1, fmt::format("the descent goes below the tree depth {} of the trace header", t_.depth));
-        s.trail = (s.trail << 1) | (both ? 1u : 0u);
+        // Without branches on `both` (trace data the host mispredicts).
+        s.trail = (s.trail << 1) | static_cast<uint64_t>(both);
         s.key = (s.key << 1) | static_cast<uint64_t>(child);
-        if (both) {
-          s.post_key = s.key ^ 1u;
-          s.post_valid = true;
-        }
+        s.post_key = mask_select(both, s.key ^ 1u, s.post_key);
+        s.post_valid = s.post_valid | both;
       }
       return visit(id, s, ev, d.ref, "the child the Descend entered");
     }
