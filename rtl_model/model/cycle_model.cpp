@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <ctime>
+#include <memory>
 
 #include "golden/stats.h"
 #include "rtl_model/stats/json_printer.h"
@@ -25,7 +26,14 @@ nlohmann::json CycleModel::run(RaySource& source, const TraceHeader& header, con
   const RegisterWidths w = size_registers(t, config);
   const uint64_t sram_bytes = check_hash_sram(t, config);
 
-  Unit unit(config, t, w, source);
+  // On the heap, not the stack: the stack's start moves within a page from
+  // process to process, and with the unit's hot fields (queues, the progress
+  // counter) on the stack, some processes ran bench_rtl's restart and parent
+  // 25-60% slower (0.24-0.30 s against 0.19 s). With address randomization
+  // off it followed the size of the environment, so the stack's offset: most
+  // likely 4K aliasing against other hot data. On the heap it is gone.
+  auto unit_ptr = std::make_unique<Unit>(config, t, w, source);
+  Unit& unit = *unit_ptr;
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = thread_cpu_seconds();
   const uint64_t cycles = unit.run(options_);
