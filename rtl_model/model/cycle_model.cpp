@@ -31,7 +31,8 @@ nlohmann::json CycleModel::run(RaySource& source, const TraceHeader& header, con
   // counter) on the stack, some processes ran bench_rtl's restart and parent
   // 25-60% slower (0.24-0.30 s against 0.19 s). With address randomization
   // off it followed the size of the environment, so the stack's offset: most
-  // likely 4K aliasing against other hot data. On the heap it is gone.
+  // likely 4K aliasing against other hot data. On the heap, parent ran in
+  // 0.185-0.22 s at each of 256 stack offsets 16 bytes apart.
   auto unit_ptr = std::make_unique<Unit>(config, t, w, source);
   Unit& unit = *unit_ptr;
   const auto t0 = std::chrono::steady_clock::now();
