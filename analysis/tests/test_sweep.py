@@ -5,6 +5,7 @@ and points that fail while the others go on."""
 
 import json
 import os
+import signal
 import stat
 import subprocess
 import sys
@@ -253,3 +254,23 @@ axes:
     df = O.read_table(out)
     assert list(df["status"]) == ["ok", "ok", "failed", "failed"]
     assert df["error"].iloc[2].startswith("capture of traces/deep-")
+
+
+def test_run_stoppable_turns_errors_and_sigterm_into_exit_codes(capsys):
+    # sweep and whatifs share this: a SweepError is one line and exit 2; Ctrl-C
+    # and SIGTERM (a batch system's stop) are exit 130 with the message.
+    def bad():
+        raise SW.SweepError("no such scene 'x.glb'")
+
+    assert SW.run_stoppable("whatifs", bad, "stopped") == SW.EXIT_ERROR
+    assert capsys.readouterr().err == "whatifs: no such scene 'x.glb'\n"
+
+    def terminated():
+        os.kill(os.getpid(), signal.SIGTERM)
+        raise AssertionError("SIGTERM did not stop the body")
+
+    before = signal.getsignal(signal.SIGTERM)
+    assert SW.run_stoppable("sweep", terminated, "stopped; run it again to go on") == 130
+    assert capsys.readouterr().err == "sweep: stopped; run it again to go on\n"
+    assert signal.getsignal(signal.SIGTERM) is before  # the handler is put back
+    assert SW.run_stoppable("sweep", lambda: 0, "stopped") == 0

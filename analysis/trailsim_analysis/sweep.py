@@ -662,23 +662,30 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt(f"signal {signum}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    a = parse_args(argv)
+def run_stoppable(prog: str, body, stopped_message: str) -> int:
+    """Runs body() for the command `prog` (sweep, whatifs): SIGTERM stops it
+    as Ctrl-C does (exit 130, after `stopped_message`), and a SweepError is
+    one line on stderr and exit 2."""
     old = None
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return _main(a)
+        return body()
     except SweepError as err:
-        print(f"sweep: {err}", file=sys.stderr)
+        print(f"{prog}: {err}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
-        print("sweep: stopped; the points done so far are kept, run the same command again to go on",
-              file=sys.stderr)
+        print(f"{prog}: {stopped_message}", file=sys.stderr)
         return 130
     finally:
         if old is not None:
             signal.signal(signal.SIGTERM, old)
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = parse_args(argv)
+    return run_stoppable("sweep", lambda: _main(a),
+                         "stopped; the points done so far are kept, run the same command again to go on")
 
 
 def _main(a: argparse.Namespace) -> int:

@@ -31,7 +31,6 @@ import io
 import os
 import shlex
 import shutil
-import signal
 import sys
 import threading
 import time
@@ -327,26 +326,9 @@ def previous_runs(out: Path) -> dict[str, dict]:
 
 # ---------------------------------------------------------------------------
 
-def _terminate(signum, frame):
-    raise KeyboardInterrupt(f"signal {signum}")
-
-
 def main(argv: list[str] | None = None) -> int:
     a = parse_args(argv)
-    old = None
-    if threading.current_thread() is threading.main_thread():
-        old = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        return _main(a)
-    except SW.SweepError as err:
-        print(f"whatifs: {err}", file=sys.stderr)
-        return EXIT_ERROR
-    except KeyboardInterrupt:
-        print("whatifs: stopped; run the same command again to go on", file=sys.stderr)
-        return EXIT_STOPPED
-    finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
+    return SW.run_stoppable("whatifs", lambda: _main(a), "stopped; run the same command again to go on")
 
 
 def _main(a: argparse.Namespace) -> int:
