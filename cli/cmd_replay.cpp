@@ -68,6 +68,10 @@ void register_replay(CLI::App& app) {
                 "of rows)")
       ->check(CLI::IsMember({"image", "trace"}))
       ->capture_default_str();
+  g->add_option("--threads", a->sample.threads,
+                "sample units simulated at once, one per thread (0: all cores); the result is the same for any "
+                "number, only wall_seconds changes (the cycle model always runs on one thread)")
+      ->capture_default_str();
   cmd->add_option("--heatmap", a->heatmap,
                   "write per-pixel cycles, nodes visited and hash lookups to this OpenEXR file (and FILE.f32 with "
                   "FILE.f32.json beside it for previews); cycle and functional models")

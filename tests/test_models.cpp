@@ -17,6 +17,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/heatmap.h"
+#include "rtl_model/config/config.h"
+#include "rtl_model/model/sampled_model.h"
+#include "traces/trace.h"
 #include "test_util.h"
 
 namespace {
@@ -129,43 +132,93 @@ TEST(Models, SampledIntervalCoversTheCycleModelOn19Of20SeedsOnConference) {
 // (a quarter row each): four column bands, taken down the first, up the
 // second, and so on, so that neighbouring strata lie one above the other.
 TEST(Models, ImageOrderTakesColumnBandsInTurn) {
-  const std::string t = trace("stack", "primary", "wide");
-  const auto s = replay(t, "--model sampled --units 100000 --unit-rays 64 --warmup-rays 32");
-  ASSERT_EQ(s["sample_bands"].get<int>(), 4);
-  std::vector<std::pair<uint64_t, std::pair<double, double>>> by_rank;
-  for (const auto& u : s["unit_samples"])
-    if (!u.value("last", false))
-      by_rank.push_back({u["stratum_rank"].get<uint64_t>(), {u["mean_pixel"][0].get<double>(), u["mean_pixel"][1].get<double>()}});
-  std::sort(by_rank.begin(), by_rank.end());
-  ASSERT_EQ(by_rank.size(), 256u * 48 / 64 - 1);
-  for (std::size_t i = 0; i < by_rank.size(); ++i) {
-    const int band = static_cast<int>(by_rank[i].second.first / 64);
-    EXPECT_EQ(band, static_cast<int>(i * 4 / (by_rank.size() + 1))) << "rank " << i;
-    if (i > 0 && band == static_cast<int>(by_rank[i - 1].second.first / 64)) {
-      const double dy = by_rank[i].second.second - by_rank[i - 1].second.second;
+  const ts::TraceReader reader(trace("stack", "primary", "wide"));
+  const auto store = ts::rtl::trace_ray_store(reader);
+  ts::rtl::SampleOptions opt;
+  opt.unit_rays = 64;
+  const ts::rtl::SamplePlan plan = ts::rtl::plan_sample(*store, reader.header(), opt);
+  ASSERT_EQ(plan.bands, 4u);
+  ASSERT_EQ(plan.places, 256u * 48 / 64);
+  ASSERT_EQ(plan.order.size(), plan.places - 1) << "every place but the last, which is always measured";
+  auto pixel = [&](uint64_t rank) {
+    const auto& p = plan.pixels[plan.order[rank]];
+    return std::pair<double, double>{p.x_sum / p.rays, p.y_sum / p.rays};
+  };
+  for (std::size_t i = 0; i < plan.order.size(); ++i) {
+    const int band = static_cast<int>(pixel(i).first / 64);
+    EXPECT_EQ(band, static_cast<int>(i * 4 / plan.places)) << "rank " << i;
+    if (i > 0 && band == static_cast<int>(pixel(i - 1).first / 64)) {
+      const double dy = pixel(i).second - pixel(i - 1).second;
       EXPECT_EQ(dy, band % 2 == 0 ? 1.0 : -1.0) << "rank " << i << ": down even bands, up odd ones";
     }
   }
 }
 
-// The same inputs and seed give the same estimate, in either order, and the
-// sample plan is read from the ray records without changing what is measured:
-// with every place in the sample the two orders measure the same units.
-TEST(Models, SampledIsDeterministicAndBothOrdersMeasureTheSameUnits) {
+// The JSON of a sampled run less what may differ between runs of the same
+// sample: timings and the thread count.
+nlohmann::json answer(nlohmann::json j) {
+  for (const char* k : {"sim_seconds", "sim_cpu_seconds", "wall_seconds", "threads"}) j.erase(k);
+  return j;
+}
+
+// The same inputs and seed give the same answer, whatever the thread count,
+// and a unit measures the same wherever and with whatever it is drawn: each
+// is its own detailed run, so a sample in image order and one in trace
+// order agree on the places they share.
+TEST(Models, SampledIsTheSameForAnyThreadCountAndAUnitForAnySample) {
   const std::string t = trace("hash", "diffuse", "large");
-  const auto a = replay(t, "--model sampled --units 8 --unit-rays 64 --warmup-rays 32 --sample-seed 3");
-  const auto b = replay(t, "--model sampled --units 8 --unit-rays 64 --warmup-rays 32 --sample-seed 3");
-  EXPECT_EQ(a["cycles_per_ray"], b["cycles_per_ray"]);
-  EXPECT_EQ(a["unit_samples"], b["unit_samples"]);
-  const auto all_image = replay(t, "--model sampled --units 100000 --unit-rays 64 --warmup-rays 32 --sample-order image");
-  const auto all_trace = replay(t, "--model sampled --units 100000 --unit-rays 64 --warmup-rays 32 --sample-order trace");
-  EXPECT_EQ(all_image["error_bound"].get<double>(), 0.0);
-  std::map<uint64_t, double> by_place;
-  for (const auto& u : all_trace["unit_samples"]) by_place[u["place"].get<uint64_t>()] = u["cycles"].get<double>();
-  ASSERT_EQ(all_image["unit_samples"].size(), by_place.size());
-  for (const auto& u : all_image["unit_samples"]) EXPECT_EQ(u["cycles"].get<double>(), by_place.at(u["place"].get<uint64_t>()));
-  EXPECT_NEAR(all_image["cycles_per_ray"].get<double>(), all_trace["cycles_per_ray"].get<double>(),
-              1e-9 * all_trace["cycles_per_ray"].get<double>());
+  const std::string args = "--model sampled --units 8 --unit-rays 64 --warmup-rays 32 --sample-seed 3";
+  const auto a = replay(t, args);
+  ASSERT_EQ(a["exact"], false);
+  EXPECT_EQ(a["threads"], 1);
+  EXPECT_GT(a["wall_seconds"].get<double>(), 0.0);
+  EXPECT_GT(a["sim_seconds"].get<double>(), 0.0);
+  EXPECT_EQ(answer(replay(t, args)), answer(a));
+  for (const char* threads : {"2", "3", "0"}) {
+    const auto b = replay(t, args + " --threads " + threads);
+    EXPECT_EQ(answer(b), answer(a)) << threads << " threads";
+    EXPECT_GE(b["threads"].get<int>(), 1);
+  }
+  const ts::TraceReader reader(t);
+  const auto store = ts::rtl::trace_ray_store(reader);
+  ts::rtl::SampleOptions opt;
+  opt.unit_rays = 64;
+  opt.warmup_rays = 32;
+  const uint64_t last = ts::rtl::place_count(store->size(), 64) - 1;
+  ASSERT_GT(last, 90u);
+  const std::vector<uint64_t> one = {5, 90, 17, last}, other = {last, 3, 17};
+  double cpu = 0;
+  opt.threads = 1;
+  const auto m1 = ts::rtl::measure_places(*store, reader.header(), ts::rtl::Config(), opt, one, cpu);
+  opt.threads = 3;
+  const auto m2 = ts::rtl::measure_places(*store, reader.header(), ts::rtl::Config(), opt, other, cpu);
+  ASSERT_EQ(m1.size(), 4u);
+  ASSERT_EQ(m2.size(), 3u);
+  for (std::size_t i = 0; i < one.size(); ++i) EXPECT_EQ(m1[i].place, one[i]);
+  EXPECT_EQ(m1[2].cycles, m2[2].cycles);
+  EXPECT_EQ(m1[2].events, m2[2].events);
+  EXPECT_EQ(m1[3].cycles, m2[0].cycles);
+  EXPECT_GT(m1[0].cycles, 0.0);
+  EXPECT_EQ(m1[3].rays, store->size() - last * 64) << "the last place takes the rays left over";
+}
+
+// No false zero: a sample that would simulate as many rays as the trace
+// holds runs the cycle model on every ray instead, and says so, in the JSON
+// and in the text.
+TEST(Models, SampledRunsTheCycleModelWhenTheSampleWouldCoverTheTrace) {
+  const std::string t = trace("hash", "diffuse", "large");
+  const auto c = replay(t, "--model cycle");
+  for (const std::string args : {"--units 100000 --unit-rays 64", "--units 16 --target-error 0.0001 --unit-rays 64"}) {
+    const auto s = replay(t, "--model sampled " + args);
+    EXPECT_EQ(s["exact"], true) << args;
+    EXPECT_EQ(s["cycles_per_ray"].get<double>(), c["cycles_per_ray"].get<double>()) << args;
+    EXPECT_EQ(s["error_bound"].get<double>(), 0.0);
+    EXPECT_NE(s.value("note", "").find("the cycle model ran on every ray"), std::string::npos) << s.dump();
+  }
+  const std::string text = run("replay " + t + " --quiet --model sampled --units 100000 --unit-rays 64");
+  EXPECT_NE(text.find("the cycle model ran on every ray"), std::string::npos) << text;
+  // A sample that leaves rays out is no such run.
+  EXPECT_EQ(replay(t, "--model sampled --units 4 --unit-rays 64 --warmup-rays 32")["exact"], false);
 }
 
 // --heatmap: the OpenEXR file holds the three channels, and each channel

@@ -47,6 +47,11 @@ class RayStore {
   virtual void visit(uint64_t begin, uint64_t end, const std::function<void(std::span<const Event>)>& f) const = 0;
   /// A source over rays [begin, end).
   virtual std::unique_ptr<RaySource> range(uint64_t begin, uint64_t end) const = 0;
+  /// A store over the same rays for one more thread. Contract: a store is
+  /// used by one thread at a time (a trace store keeps the chunks it read
+  /// last), so each worker of the sampled model reads through its own fork;
+  /// the fork must not outlive this store.
+  virtual std::unique_ptr<RayStore> fork() const = 0;
   /// Calls f with the records of all rays, in order, a run at a time (first
   /// ray of the run, its records): their pixels and event counts, for
   /// planning the sample. Over a trace file only the records are decoded,
@@ -85,7 +90,48 @@ struct SampleOptions {
   /// column bands as wide as a place (strata are compact patches of the
   /// image, where rays cost alike); "trace" in trace order.
   std::string order = "image";
+  /// Units simulated at once, each on its own thread (0: all cores). The
+  /// units, their seeds and every number but the timings are the same for
+  /// any count: each unit is its own detailed run, and the results are
+  /// combined in the sample's order, not in the order they finish.
+  unsigned threads = 1;
 };
+
+/// What the detailed run of one unit measured.
+struct UnitMeasure {
+  uint64_t place = 0;
+  double cycles = 0;  ///< y: its rays' latencies over the mean rays in flight (Little's law); the last place: its cycles to the end
+  double events = 0;  ///< x: its rays' events
+  uint64_t rays = 0;  ///< its rays (U; the last place also those left over)
+  uint64_t rays_detailed = 0, rays_warmed = 0;
+};
+
+/// The places of a trace of `rays` rays in units of `unit_rays`: place p
+/// covers rays [p*U, p*U+U), the last one also the rays left over.
+inline uint64_t place_count(uint64_t rays, uint64_t unit_rays) { return rays / unit_rays > 1 ? rays / unit_rays : 1; }
+
+/// The order in which the places the sample is drawn from (every place
+/// but the last) are cut into strata, and where each place lies in the image.
+struct SamplePlan {
+  uint64_t places = 1;               ///< place_count(rays, unit_rays)
+  std::vector<uint64_t> order;       ///< rank -> place; the last place is not in it (when places > 1)
+  uint64_t bands = 1;                ///< column bands of image order (1: trace order)
+  std::vector<RayStore::PlacePixels> pixels;  ///< per place; empty sums when not planned by image
+};
+/// Plans by `opt.order` from the store's ray records or index, without
+/// reading an event.
+SamplePlan plan_sample(const RayStore& store, const TraceHeader& header, const SampleOptions& opt);
+
+/// Measures each of `places` on its own, as the sampled model measures a
+/// unit (functional warming, detailed warm-up, the unit, its tail), on
+/// `opt.threads` threads; the results in the order of `places`, the same
+/// for any thread count. Adds the CPU seconds of the threads it started to
+/// `cpu_seconds` (the calling thread works too; its time is the caller's to
+/// count). `progress` (may be empty) is called on the calling thread with
+/// the units done so far.
+std::vector<UnitMeasure> measure_places(const RayStore& store, const TraceHeader& header, const Config& config,
+                                        const SampleOptions& opt, std::span<const uint64_t> places,
+                                        double& cpu_seconds, const std::function<void(uint64_t)>& progress = {});
 
 class SampledModel final : public Model {
  public:

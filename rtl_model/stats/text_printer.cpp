@@ -57,6 +57,9 @@ void print_text(const nlohmann::json& result, std::ostream& out) {
     out << fmt::format("{:<48} {:>14} {:<12} # {}\n", name, value_text(*v), meta.value("unit", std::string()),
                        meta.value("help", std::string()));
   }
+  // A model's word on how to read its numbers (the sampled model's).
+  if (result.contains("note") && result["note"].is_string())
+    out << fmt::format("{:<48} {}\n", "note", result["note"].get<std::string>());
 }
 
 }  // namespace ts::rtl
