@@ -51,7 +51,8 @@ void register_replay(CLI::App& app) {
       ->check(CLI::Range(0u, 1u << 24))
       ->capture_default_str();
   g->add_option("--tail-rays", a->sample.tail_rays,
-                "rays simulated in detail after each unit, so that its rays end among others")
+                "rays simulated in detail after each unit, at least: the tail lasts until the unit's rays are done, "
+                "so that they end among others")
       ->check(CLI::Range(1u, 1u << 24))
       ->capture_default_str();
   g->add_option("--units", a->sample.units, "sample units to start with (at least 2)")
@@ -67,6 +68,12 @@ void register_replay(CLI::App& app) {
                 "bands as wide as a place: strata are compact patches of the image) or trace (trace order: stripes "
                 "of rows)")
       ->check(CLI::IsMember({"image", "trace"}))
+      ->capture_default_str();
+  g->add_option("--bias-probe-every", a->sample.bias_probe_every,
+                "run one unit in this many (at least 4) again with twice the warm-up, to measure the warm-up's bias: "
+                "the estimate is corrected by it and the interval holds its uncertainty (0: no probes, and the "
+                "interval leaves the bias out)")
+      ->check(CLI::Range(0u, 1u << 24))
       ->capture_default_str();
   g->add_option("--threads", a->sample.threads,
                 "sample units simulated at once, one per thread (0: all cores); the result is the same for any "

@@ -107,6 +107,22 @@ class TraceStore final : public RayStore {
     }
     return out;
   }
+  double compressed_bytes_in(uint64_t b, uint64_t e) const override {
+    // From the index alone: the chunks are in ray order.
+    std::size_t lo = 0, hi = r_.chunk_count();
+    while (hi - lo > 1) {
+      const std::size_t mid = (lo + hi) / 2;
+      if (r_.chunk_info(mid).first_ray <= b) lo = mid;
+      else hi = mid;
+    }
+    double sum = 0;
+    for (std::size_t i = lo; i < r_.chunk_count() && r_.chunk_info(i).first_ray < e; ++i) {
+      const TraceChunkInfo& c = r_.chunk_info(i);
+      const uint64_t from = std::max(b, c.first_ray), to = std::min<uint64_t>(e, c.first_ray + c.ray_count);
+      if (to > from) sum += double(c.compressed_bytes) * double(to - from) / double(c.ray_count);
+    }
+    return sum;
+  }
   uint64_t events_in(uint64_t b, uint64_t e) const override {
     uint64_t sum = 0;
     for (uint64_t r = b; r < e;) {
@@ -170,6 +186,10 @@ class MemoryStore final : public RayStore {
     for (uint64_t i = b; i < e && i < recs_.size(); ++i) f({events_.data() + offsets_[i], events_.data() + offsets_[i + 1]});
   }
   void records(const std::function<void(uint64_t, std::span<const RayRecord>)>& f) const override { f(0, recs_); }
+  const RayRecord& record(uint64_t i) const { return recs_[i]; }
+  std::span<const Event> events_of(uint64_t i) const {
+    return {events_.data() + offsets_[i], events_.data() + offsets_[i + 1]};
+  }
   uint64_t events_in(uint64_t b, uint64_t e) const override {
     e = std::min<uint64_t>(e, recs_.size());
     return b < e ? offsets_[e] - offsets_[b] : 0;
@@ -177,12 +197,9 @@ class MemoryStore final : public RayStore {
   /// Nothing changes after construction, so every thread may read it:
   /// the fork only refers to it.
   std::unique_ptr<RayStore> fork() const override;
-  std::unique_ptr<RaySource> range(uint64_t b, uint64_t e) const override {
-    auto m = std::make_unique<MemoryRaySource>();
-    for (uint64_t i = b; i < e && i < recs_.size(); ++i)
-      m->add(recs_[i], {events_.data() + offsets_[i], events_.data() + offsets_[i + 1]});
-    return m;
-  }
+  /// Views into the store, no copy (a unit's run may be given a long range
+  /// and read a small part of it).
+  std::unique_ptr<RaySource> range(uint64_t b, uint64_t e) const override;
 
  private:
   std::vector<RayRecord> recs_;
@@ -197,6 +214,7 @@ class SharedStore final : public RayStore {
   uint64_t size() const override { return s_.size(); }
   uint64_t total_events() const override { return s_.total_events(); }
   uint64_t events_in(uint64_t b, uint64_t e) const override { return s_.events_in(b, e); }
+  double compressed_bytes_in(uint64_t b, uint64_t e) const override { return s_.compressed_bytes_in(b, e); }
   void visit(uint64_t b, uint64_t e, const std::function<void(std::span<const Event>)>& f) const override {
     s_.visit(b, e, f);
   }
@@ -209,6 +227,30 @@ class SharedStore final : public RayStore {
 };
 
 std::unique_ptr<RayStore> MemoryStore::fork() const { return std::make_unique<SharedStore>(*this); }
+
+class MemoryRangeSource final : public RaySource {
+ public:
+  MemoryRangeSource(const MemoryStore& s, uint64_t b, uint64_t e) : s_(s), next_(b), end_(std::min(e, s.size())) {}
+  bool next(RayRecord& rec, std::vector<Event>& events) override { return next_copied(*this, rec, events); }
+  bool next_view(RayRecord& rec, std::span<const Event>& events, std::shared_ptr<const void>& keep,
+                 std::vector<Event>&) override {
+    if (next_ >= end_) return false;
+    rec = s_.record(next_);
+    events = s_.events_of(next_);
+    keep.reset();  // valid while the store lives
+    ++next_;
+    return true;
+  }
+  uint64_t size_hint() const override { return end_ > next_ ? end_ - next_ : 0; }
+
+ private:
+  const MemoryStore& s_;
+  uint64_t next_, end_;
+};
+
+std::unique_ptr<RaySource> MemoryStore::range(uint64_t b, uint64_t e) const {
+  return std::make_unique<MemoryRangeSource>(*this, b, e);
+}
 
 }  // namespace
 
@@ -246,8 +288,9 @@ double student_t975(uint64_t dof) {
 namespace {
 
 // One thread's detailed runs, one unit at a time. Each unit is one detailed
-// run over its W warm-up rays, its U rays and T tail rays (so that its rays
-// run to their end among others, as they would in the whole run), after the
+// run over its W warm-up rays, its U rays and tail rays until its rays are
+// done (so that they run to their end among others, as they would in the
+// whole run; TailSource), after the
 // F rays before the warm-up have warmed the caches functionally. Its cycles
 // come from Little's law: the cycles a stretch of rays takes is the sum of
 // their latencies over the rays in flight, y = sum(retire - dispatch) /
@@ -257,6 +300,47 @@ namespace {
 // the longest ray to see the slots it holds.) The last place holds the final
 // drain, when the table empties: it is measured by its dispatch times, y =
 // end - dispatch of its first ray.
+// The rays of one unit's detailed run: its warm-up rays and its own, then
+// tail rays until every ray of the unit is done (and at least until
+// `min_end`), or the range given runs out. A tail that ends while the
+// unit's longest rays still run leaves them to finish in a table that
+// empties, faster than in the whole run: on conference 512x384 (warm-up 512
+// rays) a tail of at most 64 rays read 0.09% lower than one that lasted until
+// the unit's rays were done, 256 rays 0.01%; dragon did not move. Such a
+// tail costs many rays where rays are long (340 a unit of 2048 on conference
+// 6.3M), so the sample's units take a short one and the bias probes, whose
+// tail lasts, measure what it costs in bias. The dispatcher asks for the
+// next ray when it loads one, after every retire before it: whether the
+// unit's rays are done is read off their timings.
+class TailSource final : public RaySource {
+ public:
+  TailSource(std::unique_ptr<RaySource> rays, uint64_t unit_begin, uint64_t unit_end, uint64_t min_end,
+             const std::vector<RayTiming>& timings)
+      : rays_(std::move(rays)), pending_(unit_begin), unit_end_(unit_end), min_end_(min_end), timings_(timings) {}
+  bool next(RayRecord& rec, std::vector<Event>& events) override { return next_copied(*this, rec, events); }
+  bool next_view(RayRecord& rec, std::span<const Event>& events, std::shared_ptr<const void>& keep,
+                 std::vector<Event>& buf) override {
+    if (given_ >= min_end_) {
+      // A ray that has retired has its retire cycle set (it is at least 1).
+      while (pending_ < unit_end_ && pending_ < timings_.size() && timings_[pending_].retire > 0) ++pending_;
+      if (pending_ >= unit_end_) return false;
+    }
+    if (!rays_->next_view(rec, events, keep, buf)) return false;
+    ++given_;
+    return true;
+  }
+  uint64_t given() const { return given_; }
+
+ private:
+  std::unique_ptr<RaySource> rays_;
+  uint64_t pending_, unit_end_, min_end_, given_ = 0;
+  const std::vector<RayTiming>& timings_;
+};
+
+// The bias probes' tail: until the unit's rays are done (this only bounds
+// the range the run reads from).
+constexpr uint64_t kMaxTail = 1u << 20;
+
 class UnitRunner {
  public:
   UnitRunner(const RayStore& store, const TraceHeader& header, const Config& config, const SampleOptions& opt)
@@ -266,45 +350,40 @@ class UnitRunner {
     cycle_opt_.ray_timings = &timings_;  // and no progress lines per unit
   }
 
-  UnitMeasure measure(uint64_t place) {
-    const uint64_t U = opt_.unit_rays, W = opt_.warmup_rays, T = std::max<uint64_t>(1, opt_.tail_rays),
-                   F = opt_.warm_rays;
+  UnitMeasure measure(const UnitRun& run) {
+    const uint64_t place = run.place, W = run.warmup_rays, T = std::max<uint64_t>(1, run.tail_rays);
+    const uint64_t U = opt_.unit_rays, F = opt_.warm_rays;
     const uint64_t last = places_ - 1;
     const uint64_t b = place * U, e = place == last ? n_ : b + U;
     const uint64_t wb = b >= W ? b - W : 0;
-    const uint64_t re = place == last ? n_ : std::min(n_, e + T);
-    // Functional warming: the F rays before the warm-up touch the caches.
+    // Functional warming: the F rays before the warm-up touch the caches,
+    // one ray after another. (Interleaving them as the slots run them was
+    // tried: conference 512x384 read 0.05% higher with a warm-up of 256
+    // rays, the same with 1024, and it cost 7% more host time.)
     const uint64_t fb = wb >= F ? wb - F : 0;
     cycle_opt_.before_run = [&](MemorySystem& mem, const AddressMap& am) {
       store_.visit(fb, wb, [&](std::span<const Event> ev) { warm_ray(mem, am, sram_, ev); });
     };
-    auto all = store_.range(wb, re);
-    const uint64_t end = CycleModel(cycle_opt_).run(*all, header_, config_).at("cycles").get<uint64_t>();
+    TailSource rays(store_.range(wb, place == last ? n_ : std::min(n_, e + T)), b - wb, e - wb, e - wb + 1,
+                    timings_);
+    const uint64_t end = CycleModel(cycle_opt_).run(rays, header_, config_).at("cycles").get<uint64_t>();
+    const uint64_t re = wb + rays.given();
     if (timings_.size() != re - wb) TS_PANIC("sampled model: the detailed run retired a different number of rays");
+    if (place != last && re < std::min(n_, e + 1)) TS_PANIC("sampled model: a unit's run ended before its first tail ray");
     UnitMeasure m;
     m.place = place;
+    m.warmup_rays = W;
+    m.tail_rays = place == last ? 0 : re - e;
     m.rays = e - b;
     m.rays_detailed = re - wb;
     m.rays_warmed = wb - fb;
     m.events = double(store_.events_in(b, e));
+    m.compressed_bytes = store_.compressed_bytes_in(b, e);
     if (place == last) {
       m.cycles = double(end - std::min(end, timings_[b - wb].dispatch));
       return m;
     }
-    uint64_t lat = 0;
-    for (uint64_t i = b; i < e; ++i) lat += timings_[i - wb].retire - timings_[i - wb].dispatch;
-    // Rays in flight, on average, while the unit's rays were loaded: the
-    // slot count when the table stays full, fewer when loading is the
-    // limit (short rays, more slots than rays to fill them).
-    const uint64_t w0 = timings_[b - wb].dispatch, w1 = timings_[e - wb].dispatch;
-    double occupancy = double(slots_);
-    if (w1 > w0) {
-      uint64_t busy = 0;
-      for (const RayTiming& r : timings_)
-        if (r.dispatch < w1 && r.retire > w0) busy += std::min(r.retire, w1) - std::max(r.dispatch, w0);
-      occupancy = std::max(1.0, double(busy) / double(w1 - w0));
-    }
-    m.cycles = double(lat) / occupancy;
+    m.cycles = little_cycles(timings_, b - wb, e - wb, slots_);
     return m;
   }
 
@@ -319,6 +398,28 @@ class UnitRunner {
   RunOptions cycle_opt_;
 };
 
+}  // namespace
+
+double little_cycles(std::span<const RayTiming> timings, uint64_t first, uint64_t end, uint64_t slots) {
+  TS_ASSERT(first < end && end < timings.size(), "a unit's rays and one ray after them must have timings");
+  uint64_t lat = 0;
+  for (uint64_t i = first; i < end; ++i) lat += timings[i].retire - timings[i].dispatch;
+  // Rays in flight, on average, while the unit's rays were loaded: the
+  // slot count when the table stays full, fewer when loading is the
+  // limit (short rays, more slots than rays to fill them).
+  const uint64_t w0 = timings[first].dispatch, w1 = timings[end].dispatch;
+  double occupancy = double(slots);
+  if (w1 > w0) {
+    uint64_t busy = 0;
+    for (const RayTiming& r : timings)
+      if (r.dispatch < w1 && r.retire > w0) busy += std::min(r.retire, w1) - std::max(r.dispatch, w0);
+    occupancy = std::max(1.0, double(busy) / double(w1 - w0));
+  }
+  return double(lat) / occupancy;
+}
+
+namespace {
+
 unsigned thread_count(unsigned asked) {
   return asked ? asked : std::max(1u, std::thread::hardware_concurrency());
 }
@@ -328,10 +429,18 @@ unsigned thread_count(unsigned asked) {
 std::vector<UnitMeasure> measure_places(const RayStore& store, const TraceHeader& header, const Config& config,
                                         const SampleOptions& opt, std::span<const uint64_t> places,
                                         double& cpu_seconds, const std::function<void(uint64_t)>& progress) {
+  std::vector<UnitRun> runs;
+  for (uint64_t p : places) runs.push_back({p, opt.warmup_rays, opt.tail_rays});
+  return measure_units(store, header, config, opt, runs, cpu_seconds, progress);
+}
+
+std::vector<UnitMeasure> measure_units(const RayStore& store, const TraceHeader& header, const Config& config,
+                                       const SampleOptions& opt, std::span<const UnitRun> places, double& cpu_seconds,
+                                       const std::function<void(uint64_t)>& progress) {
   std::vector<UnitMeasure> out(places.size());
   const uint64_t count = place_count(store.size(), opt.unit_rays);
-  for (uint64_t p : places)
-    TS_ASSERT(p < count, fmt::format("place {} of a trace of {} places", p, count));
+  for (const UnitRun& r : places)
+    TS_ASSERT(r.place < count, fmt::format("place {} of a trace of {} places", r.place, count));
   const unsigned threads = static_cast<unsigned>(std::min<uint64_t>(thread_count(opt.threads), places.size()));
   // Units are handed out in the order given; each result goes to its own
   // index, so the output does not depend on which thread ran what. An error
@@ -371,6 +480,134 @@ std::vector<UnitMeasure> measure_places(const RayStore& store, const TraceHeader
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
   return out;
+}
+
+RegressionEstimate regression_estimate(std::span<const UnitMeasure> u, uint64_t pool, double pool_events,
+                                       double pool_compressed) {
+  RegressionEstimate r;
+  r.method = u.size() < kMinRegressionUnits ? "ratio" : "regression";
+  const std::size_t m = u.size();
+  const double N = double(pool);
+  if (m == 0) {
+    r.se = INFINITY;
+    return r;
+  }
+  // Residual variance from the differences of neighbouring strata (Cochran
+  // 8.7: a smooth trend along the strata does not inflate it), with the
+  // degrees of freedom the fit used taken off; the finite population
+  // correction for a sample of m of the pool's places.
+  auto finish = [&](const std::vector<double>& e, std::size_t params) {
+    const std::size_t df = m > params ? m - params : 0;
+    r.dof = df;
+    if (m < 2 || df == 0) {
+      r.se = INFINITY;
+      return;
+    }
+    double v = 0;
+    for (std::size_t i = 1; i < m; ++i) v += (e[i] - e[i - 1]) * (e[i] - e[i - 1]);
+    v = v / (2.0 * double(m - 1)) * double(m - 1) / double(df);
+    const double fpc = std::max(0.0, 1.0 - double(m) / N);
+    r.se = N * std::sqrt(v * fpc / double(m));
+  };
+  double sy = 0, sx = 0;
+  for (const UnitMeasure& x : u) {
+    sy += x.cycles;
+    sx += x.events;
+  }
+  if (m < kMinRegressionUnits) {
+    // Too few units to fit an intercept and slopes and to trust the
+    // residuals' variance (the slopes' own error is left out of it, which
+    // only many units make small): the ratio to events. On a 60-level tree
+    // (primary rays, 8 units of 128) the regression read -0.9% with a
+    // half-width of 0.5%; the ratio +0.35%, with 3.4%.
+    const double R = sx > 0 ? sy / sx : 0.0;
+    r.total = R * pool_events;
+    r.auxiliaries = {"events"};
+    r.slope = {R};
+    std::vector<double> e(m);
+    for (std::size_t i = 0; i < m; ++i) e[i] = u[i].cycles - R * u[i].events;
+    finish(e, 1);
+    return r;
+  }
+  // Candidate auxiliaries, centred on the sample: events, then compressed
+  // bytes where every unit and the pool have them.
+  struct Aux {
+    std::string name;
+    std::vector<double> a;  // centred values
+    double mean = 0, total = 0;
+  };
+  std::vector<Aux> cand;
+  auto add = [&](const char* name, double total, auto get) {
+    Aux x{name, std::vector<double>(m), 0, total};
+    for (std::size_t i = 0; i < m; ++i) x.mean += get(u[i]) / double(m);
+    for (std::size_t i = 0; i < m; ++i) x.a[i] = get(u[i]) - x.mean;
+    cand.push_back(std::move(x));
+  };
+  add("events", pool_events, [](const UnitMeasure& x) { return x.events; });
+  bool have_c = pool_compressed >= 0;
+  for (const UnitMeasure& x : u) have_c = have_c && x.compressed_bytes >= 0;
+  if (have_c) add("compressed_bytes", pool_compressed, [](const UnitMeasure& x) { return x.compressed_bytes; });
+  // Keep an auxiliary only where it is not (nearly) a combination of those
+  // kept before it on the sample (Gram-Schmidt): a constant or collinear
+  // column would make the fit singular.
+  std::vector<Aux> keep;
+  std::vector<std::vector<double>> ortho;
+  for (Aux& c : cand) {
+    std::vector<double> q = c.a;
+    double n0 = 0;
+    for (double v : q) n0 += v * v;
+    for (const auto& o : ortho) {
+      double dot = 0, oo = 0;
+      for (std::size_t i = 0; i < m; ++i) {
+        dot += q[i] * o[i];
+        oo += o[i] * o[i];
+      }
+      for (std::size_t i = 0; i < m; ++i) q[i] -= dot / oo * o[i];
+    }
+    double n1 = 0;
+    for (double v : q) n1 += v * v;
+    if (n0 > 0 && n1 > 1e-9 * n0) {
+      ortho.push_back(std::move(q));
+      keep.push_back(std::move(c));
+    }
+  }
+  // Least squares on the centred columns: the normal equations, solved by
+  // Gaussian elimination (at most two slopes).
+  const std::size_t k = keep.size();
+  const double ybar = sy / double(m);
+  std::vector<std::vector<double>> g(k, std::vector<double>(k + 1, 0.0));
+  for (std::size_t a = 0; a < k; ++a) {
+    for (std::size_t b = 0; b < k; ++b)
+      for (std::size_t i = 0; i < m; ++i) g[a][b] += keep[a].a[i] * keep[b].a[i];
+    for (std::size_t i = 0; i < m; ++i) g[a][k] += keep[a].a[i] * (u[i].cycles - ybar);
+  }
+  for (std::size_t c = 0; c < k; ++c) {
+    std::size_t piv = c;
+    for (std::size_t rr = c + 1; rr < k; ++rr)
+      if (std::abs(g[rr][c]) > std::abs(g[piv][c])) piv = rr;
+    std::swap(g[c], g[piv]);
+    for (std::size_t rr = 0; rr < k; ++rr) {
+      if (rr == c) continue;
+      const double f = g[rr][c] / g[c][c];
+      for (std::size_t cc = c; cc <= k; ++cc) g[rr][cc] -= f * g[c][cc];
+    }
+  }
+  r.slope.resize(k);
+  r.total = N * ybar;
+  r.intercept = ybar;
+  for (std::size_t a = 0; a < k; ++a) {
+    r.slope[a] = g[a][k] / g[a][a];
+    r.auxiliaries.push_back(keep[a].name);
+    r.total += r.slope[a] * (keep[a].total - N * keep[a].mean);
+    r.intercept -= r.slope[a] * keep[a].mean;
+  }
+  std::vector<double> e(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    e[i] = u[i].cycles - ybar;
+    for (std::size_t a = 0; a < k; ++a) e[i] -= r.slope[a] * keep[a].a[i];
+  }
+  finish(e, 1 + k);
+  return r;
 }
 
 SamplePlan plan_sample(const RayStore& store, const TraceHeader& header, const SampleOptions& opt) {
@@ -441,10 +678,13 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
 
   const uint64_t places = place_count(n, U);
   const uint64_t last = places - 1;
-  // Rays a place's detailed run simulates: its warm-up, its rays, its tail.
-  auto detailed_rays = [&](uint64_t p) {
-    const uint64_t b = p * U, e = p == last ? n : b + U;
-    return (p == last ? n : std::min(n, e + T)) - (b >= W ? b - W : 0);
+  // The bias probes' warm-up: twice the units' (and at least 256 rays more).
+  const uint64_t W2 = std::max(2 * W, W + 256);
+  // Rays a run simulates in detail, about: its warm-up, its rays, a tail of
+  // T (a probe's lasts longer).
+  auto detailed_rays = [&](const UnitRun& r) {
+    const uint64_t b = r.place * U, e = r.place == last ? n : b + U;
+    return (r.place == last ? n : std::min(n, e + T)) - (b >= r.warmup_rays ? b - r.warmup_rays : 0);
   };
   const SamplePlan plan = plan_sample(*store, header, opt_);
   const std::vector<uint64_t>& order = plan.order;
@@ -467,84 +707,128 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   for (uint64_t k = 0; k < units; ++k) picks[k] = draw(units, k, k * pool / units, (k + 1) * pool / units);
 
   std::map<uint64_t, UnitMeasure> sampled;  // rank in `order` -> its measure
+  std::map<uint64_t, UnitMeasure> probed;   // rank -> its measure with the probes' warm-up W2
   UnitMeasure tail;                         // the last place, always measured (when there are two or more)
   uint64_t detailed = 0, warmed = 0;
+  const double total_events = double(store->total_events());
+  const double total_compressed = store->compressed_bytes_in(0, n);
   auto progress = [&](uint64_t units_before, uint64_t units_now) {
     if (run_.progress) run_.progress(std::min(n, (units_before + units_now) * U), n, wall());
   };
-  double mean = 0, half = INFINITY, rel = INFINITY;
+  double mean = 0, half = INFINITY, rel = INFINITY, sampling_half = INFINITY;
+  double bias = 0, bias_half = 0;  // the edges' relative bias and the half-width of its 95% interval
+  RegressionEstimate reg;
   bool exact = false;
   for (bool first_round = true;; first_round = false) {
-    // The places this round adds, in rank order (the last place in the first).
-    std::vector<uint64_t> ranks, todo;
+    // The places this round adds, in rank order (the last place in the
+    // first round), then the bias probes it adds: evenly spaced over the
+    // sample in rank order, one in bias_probe_every and at least 4.
+    std::vector<uint64_t> ranks, probe_ranks;
+    std::vector<UnitRun> todo;
     for (uint64_t p : picks)
       if (!sampled.count(p)) ranks.push_back(p);
     std::sort(ranks.begin(), ranks.end());
     ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-    for (uint64_t r : ranks) todo.push_back(order[r]);
-    if (first_round && places > 1) todo.push_back(last);
+    for (uint64_t r : ranks) todo.push_back({order[r], W, T});
+    if (first_round && places > 1) todo.push_back({last, W, T});
+    if (opt_.bias_probe_every > 0) {
+      std::vector<uint64_t> all;
+      for (const auto& [r, m] : sampled) all.push_back(r);
+      all.insert(all.end(), ranks.begin(), ranks.end());
+      std::sort(all.begin(), all.end());
+      const uint64_t m = all.size();
+      const uint64_t k = std::min<uint64_t>(m, std::max<uint64_t>(4, (m + opt_.bias_probe_every - 1) / opt_.bias_probe_every));
+      for (uint64_t i = 0; i < k; ++i) {
+        const uint64_t r = all[(2 * i + 1) * m / (2 * k)];
+        if (!probed.count(r)) probe_ranks.push_back(r);
+      }
+    }
+    for (uint64_t r : probe_ranks) todo.push_back({order[r], W2, kMaxTail});
     // No false zero: a sample that would simulate as many rays in detail as
     // the trace holds is no cheaper than the cycle model, which is exact.
     uint64_t would = detailed;
-    for (uint64_t p : todo) would += detailed_rays(p);
+    for (const UnitRun& r : todo) would += detailed_rays(r);
     if (would >= n) {
       exact = true;
       break;
     }
     const uint64_t before = sampled.size();
     const std::vector<UnitMeasure> got =
-        measure_places(*store, header, config, opt_, todo, worker_cpu,
-                       [&](uint64_t d) { progress(before, d); });
+        measure_units(*store, header, config, opt_, todo, worker_cpu, [&](uint64_t d) { progress(before, d); });
     for (std::size_t i = 0; i < got.size(); ++i) {
       detailed += got[i].rays_detailed;
       warmed += got[i].rays_warmed;
       if (i < ranks.size()) sampled[ranks[i]] = got[i];
+      else if (i >= todo.size() - probe_ranks.size()) probed[probe_ranks[i - (todo.size() - probe_ranks.size())]] = got[i];
       else tail = got[i];
     }
-    const uint64_t m = sampled.size();
-    double sy = 0, sx = 0;
-    for (const auto& [p, r] : sampled) {
-      sy += r.cycles;
-      sx += r.events;
+    // The regression estimate of the pool, plus the measured last place.
+    std::vector<UnitMeasure> in_order;
+    for (const auto& [r, m] : sampled) in_order.push_back(m);
+    reg = regression_estimate(in_order, pool, total_events - tail.events,
+                              total_compressed >= 0 ? total_compressed - tail.compressed_bytes : -1.0);
+    const double total = tail.cycles + reg.total;
+    // The bias of a unit's edges (its warm-up, its short tail), from the
+    // probes: each measured as the sample's units are and with the probes'
+    // warm-up W2 and a tail until its rays are done; r = sum(y - y_probe) /
+    // sum(y_probe), a ratio estimator over the probes (the same rays
+    // measured twice, so the difference is small and varies little). The
+    // estimate is divided by 1 + r. Its standard error and the sample's are
+    // independent: they add in variance, and the interval takes Student's t
+    // at the Welch-Satterthwaite degrees of freedom of the sum. What bias is
+    // left after W2 is not in the interval (README: the sampled model, for
+    // what was measured).
+    double se_bias = 0;  // of r
+    bias = 0;
+    if (probed.size() >= 2) {
+      double sd = 0, sl = 0;
+      for (const auto& [r, m] : probed) {
+        sd += sampled.at(r).cycles - m.cycles;
+        sl += m.cycles;
+      }
+      bias = sl > 0 ? sd / sl : 0.0;
+      double ss = 0;
+      for (const auto& [r, m] : probed) {
+        const double e = sampled.at(r).cycles - m.cycles - bias * m.cycles;
+        ss += e * e;
+      }
+      const double k = double(probed.size());
+      se_bias = sl > 0 ? std::sqrt(ss / (k - 1) / k) / (sl / k) : INFINITY;
     }
-    // Ratio estimator over the sampled places, plus the measured last place.
-    const double total_events = double(store->total_events());
-    const double R = sx > 0 ? sy / sx : 0.0;  // cycles per event
-    const double rest_events = std::max(0.0, total_events - tail.events);
-    mean = (tail.cycles + R * rest_events) / double(n);  // cycles per ray
-    // One unit per stratum: the variance of the residuals y - R x from the
-    // differences of neighbouring strata (Cochran 8.7), which a trend along
-    // the trace does not inflate.
-    double var = 0, prev = 0;
-    bool first = true;
-    for (const auto& [p, r] : sampled) {
-      const double e = r.cycles - R * r.events;
-      if (!first) var += (e - prev) * (e - prev);
-      prev = e;
-      first = false;
-    }
-    var = m > 1 ? var / (2.0 * double(m - 1)) : INFINITY;
-    const double xbar = sx / double(m);
-    // Finite population correction: the sample is part of `pool` places.
-    const double fpc = pool > 1 ? std::max(0.0, 1.0 - double(m) / double(pool)) : 0.0;
-    const double se_R = xbar > 0 ? std::sqrt(var * fpc / double(m)) / xbar : INFINITY;
-    half = student_t975(m - 1) * se_R * rest_events / double(n);
+    mean = total / (1 + bias) / double(n);
+    const double se_s = reg.se / (1 + bias) / double(n), se_b = se_bias * mean;
+    sampling_half = student_t975(reg.dof) * se_s;
+    bias_half = probed.size() >= 2 ? student_t975(probed.size() - 1) * se_bias : 0.0;
+    const double var = se_s * se_s + se_b * se_b;
+    double dof = double(reg.dof);
+    if (se_b > 0 && reg.dof > 0)
+      dof = var * var / (se_s * se_s * se_s * se_s / double(reg.dof) +
+                         se_b * se_b * se_b * se_b / double(probed.size() - 1));
+    half = student_t975(static_cast<uint64_t>(std::max(0.0, std::floor(dof)))) * std::sqrt(var);
     rel = mean > 0 ? half / mean : INFINITY;
     if (opt_.target_error <= 0 || rel <= opt_.target_error) break;
-    if (units * 2 > pool) {
+    // More units: each stratum split into f, its place kept in the part
+    // that holds it and one drawn in each other part, so the sample stays
+    // one unit per stratum and what was measured is kept. f from the
+    // variance so far (the half-width falls as one over the root of the
+    // units), a fifth more since that variance is itself an estimate, and
+    // at least 2, at most 8 a round.
+    const double need = (rel / opt_.target_error) * (rel / opt_.target_error) * 1.2;
+    const uint64_t f = std::isfinite(need) ? std::clamp<uint64_t>(static_cast<uint64_t>(std::ceil(need)), 2, 8) : 2;
+    if (units * f > pool) {
       picks.resize(pool);  // finer than one place a stratum: take them all
       for (uint64_t q = 0; q < pool; ++q) picks[q] = q;
       units = pool;
       continue;
     }
-    std::vector<uint64_t> finer(units * 2);
-    for (uint64_t k = 0; k < units * 2; ++k) {
-      const uint64_t lo = k * pool / (units * 2), hi = (k + 1) * pool / (units * 2);
-      const uint64_t old_pick = picks[k / 2];
-      finer[k] = old_pick >= lo && old_pick < hi ? old_pick : draw(units * 2, k, lo, hi);
+    std::vector<uint64_t> finer(units * f);
+    for (uint64_t k = 0; k < units * f; ++k) {
+      const uint64_t lo = k * pool / (units * f), hi = (k + 1) * pool / (units * f);
+      const uint64_t old_pick = picks[k / f];
+      finer[k] = old_pick >= lo && old_pick < hi ? old_pick : draw(units * f, k, lo, hi);
     }
     picks.swap(finer);
-    units *= 2;
+    units *= f;
   }
   nlohmann::json cycle;
   if (exact) {
@@ -554,6 +838,9 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
     mean = cycle.at("cycles_per_ray").get<double>();
     half = 0;
     rel = 0;
+    sampling_half = 0;
+    bias = 0;
+    bias_half = 0;
     detailed += n;
   }
   std::string note;
@@ -563,6 +850,8 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
                        n);
   else if (opt_.target_error > 0 && rel > opt_.target_error) note = "target error not reached";
   else if (sampled.size() < 8) note = "fewer than 8 units: the interval rests on a small sample";
+  else if (probed.size() < 2)
+    note = "no bias probes (--bias-probe-every 0): the interval leaves the warm-up's bias out";
   // CPU seconds: this thread's, and those of the threads measure_places started.
   const double cpu = thread_cpu_seconds() - cpu0 + worker_cpu;
   const double secs = wall();
@@ -580,7 +869,17 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   st.add_real("error_bound", rel, "1", "half_width / cycles_per_ray: the relative error the model promises at 95%");
   st.add("exact", exact ? 1 : 0, "1",
          "1: the sample would have covered the trace, so the cycle model ran on every ray (no sampling error)");
-  st.add("rays_detailed", detailed, "rays", "rays simulated in detail (warm-up, unit and tail rays)");
+  st.add_real("sampling_half_width", sampling_half, "cycles/ray",
+              "half-width of the 95% interval from the sample alone (regression residuals), without the bias's");
+  st.add_real("warmup_bias.relative", bias, "1",
+              "the units' bias from their edges (warm-up, short tail), relative, measured by the bias probes; the "
+              "estimate is divided by 1 + this");
+  st.add_real("warmup_bias.half_width", bias_half, "1",
+              "half-width of the 95% interval of warmup_bias.relative (its variance is in half_width)");
+  st.add("warmup_bias.probes", probed.size(), "units",
+         "units run again with the probes' warm-up and a tail until their rays are done");
+  st.add("warmup_bias.warmup_rays", opt_.bias_probe_every ? W2 : 0, "rays", "the probes' detailed warm-up");
+  st.add("rays_detailed", detailed, "rays", "rays simulated in detail (warm-up, unit and tail rays, bias probes)");
   st.add("rays_warmed", warmed, "rays", "rays that only warmed the caches (functional warming)");
   st.add("units", exact ? 0 : sampled.size() + (places > 1 ? 1 : 0), "units",
          "units measured in detail, the last place included");
@@ -602,20 +901,31 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
       return nlohmann::json::array({pix[place].x_sum * k, pix[place].y_sum * k});
     };
     if (!exact) {
-      for (const auto& [rank, r] : sampled)
+      for (const auto& [rank, r] : sampled) {
         us.push_back({{"place", order[rank]}, {"stratum_rank", rank}, {"first_ray", order[rank] * U},
-                      {"mean_pixel", pixel(order[rank])}, {"cycles", r.cycles}, {"events", r.events}});
+                      {"mean_pixel", pixel(order[rank])}, {"cycles", r.cycles}, {"events", r.events},
+                      {"compressed_bytes", r.compressed_bytes}});
+        if (probed.count(rank)) us.back()["cycles_probe_warmup"] = probed.at(rank).cycles;
+      }
       if (places > 1)
         us.push_back({{"place", last}, {"first_ray", last * U}, {"mean_pixel", pixel(last)}, {"cycles", tail.cycles},
-                      {"events", tail.events}, {"last", true}});
+                      {"events", tail.events}, {"compressed_bytes", tail.compressed_bytes}, {"last", true}});
     }
     j["unit_samples"] = std::move(us);
   }
   j["estimator"] =
       exact ? "none: the cycle model on every ray"
-            : "ratio to events: cycles per event on the sampled units (their latencies over the slots, Little's law) x "
-              "the other places' events, plus the last place (with the final drain), always measured; one unit drawn "
-              "at random in each stratum";
+            : "regression: each unit's cycles (its rays' latencies over the rays in flight, Little's law) fitted on "
+              "an intercept and its events and compressed bytes (what the trace's index gives for every place), "
+              "applied to the other places' totals (with fewer than 16 units: the ratio to events), plus the last "
+              "place (with the final drain), always measured; one unit drawn at random in each stratum; divided by "
+              "1 + the bias of the units' edges that the probes measured";
+  if (!exact) {
+    nlohmann::json aux = nlohmann::json::object();
+    for (std::size_t a = 0; a < reg.auxiliaries.size(); ++a) aux[reg.auxiliaries[a]] = reg.slope[a];
+    j["regression"] = {{"method", reg.method}, {"intercept_cycles_per_unit", reg.intercept}, {"cycles_per", aux},
+                       {"dof", reg.dof}};
+  }
   j["sample_order"] = opt_.order;
   j["sample_bands"] = bands;
   j["unit_rays"] = U;

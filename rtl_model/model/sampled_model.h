@@ -47,6 +47,17 @@ class RayStore {
   virtual void visit(uint64_t begin, uint64_t end, const std::function<void(std::span<const Event>)>& f) const = 0;
   /// A source over rays [begin, end).
   virtual std::unique_ptr<RaySource> range(uint64_t begin, uint64_t end) const = 0;
+  /// The compressed bytes of rays [begin, end): each chunk's compressed
+  /// size shared out among its rays, so the sum over every range is the
+  /// file's. Negative where the store has none (rays in memory). A control
+  /// variate the trace's index gives for every ray without reading it:
+  /// rays that cost more cycles per event are those whose events compress
+  /// less (they visit more distinct nodes, which miss in the caches).
+  virtual double compressed_bytes_in(uint64_t begin, uint64_t end) const {
+    (void)begin;
+    (void)end;
+    return -1;
+  }
   /// A store over the same rays for one more thread. Contract: a store is
   /// used by one thread at a time (a trace store keeps the chunks it read
   /// last), so each worker of the sampled model reads through its own fork;
@@ -78,10 +89,12 @@ std::unique_ptr<RayStore> trace_ray_store(const TraceReader& reader);
 std::unique_ptr<RayStore> memory_ray_store(RaySource& source);
 
 struct SampleOptions {
-  uint32_t unit_rays = 1024;     ///< U: rays measured per unit
+  uint32_t unit_rays = 2048;     ///< U: rays measured per unit
   uint32_t warmup_rays = 256;    ///< W: detailed warm-up rays before each unit
-  uint32_t tail_rays = 64;       ///< T: detailed rays after each unit, so its rays end among others
-  uint32_t warm_rays = 2048;     ///< F: rays before the warm-up that only warm the caches (functional warming)
+  /// T: the most detailed rays after each unit, so that its rays end among
+  /// others; the tail ends sooner when every ray of the unit is done.
+  uint32_t tail_rays = 64;
+  uint32_t warm_rays = 1024;     ///< F: rays before the warm-up that only warm the caches (functional warming)
   uint32_t units = 16;           ///< starting number of units
   double target_error = 0;       ///< relative half-width at 95% to reach; 0: take `units` once
   uint64_t seed = 1;             ///< seed of the random place in each stratum
@@ -90,6 +103,12 @@ struct SampleOptions {
   /// column bands as wide as a place (strata are compact patches of the
   /// image, where rays cost alike); "trace" in trace order.
   std::string order = "image";
+  /// One unit in this many (and at least 4) is run again with twice the
+  /// detailed warm-up and a tail that lasts until its rays are done: the
+  /// mean difference is the bias that a unit's edges (its warm-up, its tail)
+  /// give, which the estimate is corrected by and whose uncertainty the
+  /// interval holds. 0: no such runs (the interval then leaves the bias out).
+  uint32_t bias_probe_every = 16;
   /// Units simulated at once, each on its own thread (0: all cores). The
   /// units, their seeds and every number but the timings are the same for
   /// any count: each unit is its own detailed run, and the results are
@@ -100,8 +119,11 @@ struct SampleOptions {
 /// What the detailed run of one unit measured.
 struct UnitMeasure {
   uint64_t place = 0;
+  uint64_t warmup_rays = 0;  ///< the detailed warm-up it ran with
+  uint64_t tail_rays = 0;    ///< the tail rays it ran with
   double cycles = 0;  ///< y: its rays' latencies over the mean rays in flight (Little's law); the last place: its cycles to the end
   double events = 0;  ///< x: its rays' events
+  double compressed_bytes = -1;  ///< RayStore::compressed_bytes_in of its rays (negative: none)
   uint64_t rays = 0;  ///< its rays (U; the last place also those left over)
   uint64_t rays_detailed = 0, rays_warmed = 0;
 };
@@ -109,6 +131,12 @@ struct UnitMeasure {
 /// The places of a trace of `rays` rays in units of `unit_rays`: place p
 /// covers rays [p*U, p*U+U), the last one also the rays left over.
 inline uint64_t place_count(uint64_t rays, uint64_t unit_rays) { return rays / unit_rays > 1 ? rays / unit_rays : 1; }
+
+/// A unit's cycles by Little's law: the latencies of rays [first, end) of
+/// `timings` over the mean rays in flight while they were loaded (from the
+/// dispatch of `first` to that of `end`, so `end` must have a timing too);
+/// `slots` when no ray was loaded in between.
+double little_cycles(std::span<const RayTiming> timings, uint64_t first, uint64_t end, uint64_t slots);
 
 /// The order in which the places the sample is drawn from (every place
 /// but the last) are cut into strata, and where each place lies in the image.
@@ -132,6 +160,41 @@ SamplePlan plan_sample(const RayStore& store, const TraceHeader& header, const S
 std::vector<UnitMeasure> measure_places(const RayStore& store, const TraceHeader& header, const Config& config,
                                         const SampleOptions& opt, std::span<const uint64_t> places,
                                         double& cpu_seconds, const std::function<void(uint64_t)>& progress = {});
+/// How one unit is run: its place, its detailed warm-up, and the most tail
+/// rays after it (the tail ends sooner when every ray of the unit is done).
+struct UnitRun {
+  uint64_t place = 0, warmup_rays = 0, tail_rays = 0;
+};
+/// The same, each unit run as `runs` says.
+std::vector<UnitMeasure> measure_units(const RayStore& store, const TraceHeader& header, const Config& config,
+                                       const SampleOptions& opt, std::span<const UnitRun> runs, double& cpu_seconds,
+                                       const std::function<void(uint64_t)>& progress = {});
+
+/// The regression estimator of the pool's total cycles from a stratified
+/// sample of one unit per stratum (Cochran, Sampling Techniques, 7.1 and
+/// 8.7): y (cycles) on an intercept and the auxiliaries (events, and the
+/// compressed bytes when the store has them), fitted on the sample, and
+/// applied to the pool's known totals. The variance comes from the
+/// differences of the residuals of neighbouring strata (in rank order), with
+/// the degrees of freedom the fit used taken off.
+struct RegressionEstimate {
+  std::string method;    ///< "regression", or "ratio" (to events) with fewer than kMinRegressionUnits units
+  double total = 0;      ///< estimated cycles of the pool
+  double se = 0;         ///< its standard error (with the finite population correction)
+  uint64_t dof = 0;      ///< degrees of freedom of `se`
+  std::vector<std::string> auxiliaries;  ///< the auxiliaries used, in the order of `slope`
+  double intercept = 0;  ///< cycles per unit at zero auxiliaries
+  std::vector<double> slope;             ///< cycles per auxiliary unit
+};
+/// The fewest units the regression is fitted on; fewer take the ratio of
+/// cycles to events (no intercept, one slope).
+inline constexpr std::size_t kMinRegressionUnits = 16;
+/// `units` in stratum (rank) order, from a pool of `pool` places whose
+/// events total `pool_events` and compressed bytes `pool_compressed`
+/// (negative: not known, the events alone are used). An auxiliary is left
+/// out where it adds nothing the others do not (collinear on the sample).
+RegressionEstimate regression_estimate(std::span<const UnitMeasure> units, uint64_t pool, double pool_events,
+                                       double pool_compressed);
 
 class SampledModel final : public Model {
  public:

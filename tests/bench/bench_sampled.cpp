@@ -7,12 +7,21 @@
 //   bench_sampled TRACE [--threads 1,2,...] [--repeat R] [--json]
 //                 [--units N] [--unit-rays U] [--warmup-rays W] [--warm-rays F] [--tail-rays T]
 //                 [--target-error E] [--sample-seed S]
-//   bench_sampled TRACE --places-out FILE.csv [--threads N] [--unit-rays U ...]
+//   bench_sampled TRACE --places-out FILE.csv [--full | --full-only] [--threads N] [--unit-rays U ...]
+//   bench_sampled TRACE --seeds S [--truth CYCLE.json] [--threads N] [--units N ...]
+//
+// --seeds runs the sampled model with sample seeds 1..S and says, seed by
+// seed, its error against the cycle model (its replay --json in --truth, or
+// run here), the bound it claimed and whether its interval holds the answer:
+// the coverage of the interval, and the CPU speed-up against the cycle model.
 //
 // --places-out measures every place of the trace as the sampled model
 // measures a unit and writes one CSV row per place: where it lies (its rank
 // in image order and mean pixel), its cycles and events, its events by kind,
-// and its share of the compressed chunk bytes. Those rows are the study
+// and its share of the compressed chunk bytes; with --full also its cycles
+// in the cycle model's run of the whole trace (the same Little's law over
+// the same rays), so that the warm-up's bias shows place by place
+// (--full-only: that alone, the places' own runs left out, cycles 0). Those rows are the study
 // behind the sampled model's estimator: with every place measured, any
 // sample can be drawn again offline (a unit's measure depends only on its
 // place and the options).
@@ -23,6 +32,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -32,6 +42,7 @@
 #include "cli/common.h"
 #include "core/error.h"
 #include "rtl_model/config/config.h"
+#include "rtl_model/model/cycle_model.h"
 #include "rtl_model/model/sampled_model.h"
 #include "traces/trace.h"
 
@@ -42,16 +53,22 @@ namespace {
   std::fprintf(code ? stderr : stdout,
                "usage: bench_sampled TRACE [--threads 1,2,...] [--repeat R] [--json]\n"
                "                     [--units N] [--unit-rays U] [--warmup-rays W] [--warm-rays F] [--tail-rays T]\n"
-               "                     [--target-error E] [--sample-seed S]\n"
-               "       bench_sampled TRACE --places-out FILE.csv [--threads N] [--unit-rays U ...]\n"
+               "                     [--target-error E] [--sample-seed S] [--bias-probe-every K]\n"
+               "       bench_sampled TRACE --places-out FILE.csv [--full | --full-only] [--threads N] [--unit-rays U ...]\n"
+               "       bench_sampled TRACE --seeds S [--truth CYCLE.json] [--threads N] [--units N ...]\n"
                "  --threads: thread counts to time (default 1 and all cores, %u here)\n"
-               "  --places-out: measure every place and write a CSV row per place (the estimator study)\n",
+               "  --places-out: measure every place and write a CSV row per place (the estimator study)\n"
+               "  --full: also run the cycle model on the whole trace and give each place's cycles in it\n"
+               "  --full-only: only that (no place's own run)\n"
+               "  --seeds: coverage of the interval over sample seeds 1..S, against the cycle model\n"
+               "  other options as trailsim replay's for the sampled model (and --bias-probe-every)\n",
                std::max(1u, std::thread::hardware_concurrency()));
   std::exit(code);
 }
 
 // Every place measured, one row each, for the estimator study.
-int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const std::string& path) {
+int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const std::string& path, bool full,
+               bool measure) {
   using namespace ts;
   auto store = rtl::trace_ray_store(reader);
   const rtl::SamplePlan plan = rtl::plan_sample(*store, reader.header(), opt);
@@ -61,11 +78,40 @@ int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const 
   for (uint64_t p = 0; p < plan.places; ++p) all[p] = p;
   double cpu = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<rtl::UnitMeasure> m =
-      rtl::measure_places(*store, reader.header(), rtl::Config(), opt, all, cpu, [&](uint64_t d) {
-        if (d % 64 == 0) progress_line(fmt::format("bench_sampled: {} / {} places", d, plan.places));
-      });
+  std::vector<rtl::UnitMeasure> m(plan.places);
+  if (measure)
+    m = rtl::measure_places(*store, reader.header(), rtl::Config(), opt, all, cpu, [&](uint64_t d) {
+      if (d % 64 == 0) progress_line(fmt::format("bench_sampled: {} / {} places", d, plan.places));
+    });
+  else
+    for (uint64_t p = 0; p < plan.places; ++p) {
+      m[p].rays = (p + 1 == plan.places ? reader.header().ray_count : (p + 1) * opt.unit_rays) - p * opt.unit_rays;
+      m[p].events = double(store->events_in(p * opt.unit_rays, p * opt.unit_rays + m[p].rays));
+    }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // --full: each place's cycles in the whole run, by the same Little's law
+  // over the same rays (rays are loaded in order, so those in flight during
+  // a place's loads are among the 8192 before it).
+  std::vector<double> in_full;
+  double full_cycles = 0;
+  if (full) {
+    std::vector<rtl::RayTiming> t;
+    rtl::RunOptions ro;
+    ro.ray_timings = &t;
+    auto all = store->range(0, reader.header().ray_count);
+    full_cycles = double(rtl::CycleModel(ro).run(*all, reader.header(), rtl::Config()).at("cycles").get<uint64_t>());
+    const uint64_t slots = rtl::Config()[rtl::P::unit_ray_slots], U = opt.unit_rays;
+    for (uint64_t p = 0; p < plan.places; ++p) {
+      const uint64_t b = p * U;
+      if (p + 1 == plan.places) {
+        in_full.push_back(full_cycles - double(t[b].dispatch));
+        continue;
+      }
+      const uint64_t lo = b >= 8192 ? b - 8192 : 0;
+      in_full.push_back(rtl::little_cycles(std::span<const rtl::RayTiming>(t).subspan(lo, b + U + 1 - lo), b - lo,
+                                           b + U - lo, slots));
+    }
+  }
   // Each place's share of the compressed bytes of the chunks it lies in (in
   // proportion to its rays in each), and its events by kind.
   const uint64_t n = reader.header().ray_count, U = opt.unit_rays;
@@ -82,7 +128,7 @@ int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const 
   }
   std::ostringstream csv;
   csv << "place,rank,mean_x,mean_y,rays,events,cycles,node_fetch,box_test,descend,leaf,tri_test,backtrack,hash_read,"
-         "restart_fetch,parent_step,stack_op,tmask_cull,compressed_bytes\n";
+         "restart_fetch,parent_step,stack_op,tmask_cull,compressed_bytes,cycles_in_full_run\n";
   for (uint64_t p = 0; p < plan.places; ++p) {
     std::array<uint64_t, kEventKindMax + 1> kinds{};
     const uint64_t b = p * U, e = p == plan.places - 1 ? n : b + U;
@@ -94,11 +140,79 @@ int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const 
     csv << fmt::format("{},{},{:.3f},{:.3f},{},{},{:.6f}", p, rank_of[p] == ~0ull ? -1 : int64_t(rank_of[p]),
                        px.x_sum * k, px.y_sum * k, m[p].rays, m[p].events, m[p].cycles);
     for (uint8_t kind = 1; kind <= kEventKindMax; ++kind) csv << "," << kinds[kind];
-    csv << fmt::format(",{:.1f}\n", comp[p]);
+    csv << fmt::format(",{:.1f},{:.6f}\n", comp[p], full ? in_full[p] : 0.0);
   }
   write_file_atomic(path, csv.str());
   std::fprintf(stderr, "bench_sampled: %llu places measured in %.1f s wall (%.1f s CPU of the other threads) -> %s\n",
                static_cast<unsigned long long>(plan.places), wall, cpu, path.c_str());
+  if (full) {
+    double sum = 0;
+    for (double v : in_full) sum += v;
+    std::fprintf(stderr, "bench_sampled: whole run %.0f cycles; its places by Little's law add up to %.0f (%+.4f%%)\n",
+                 full_cycles, sum, 100.0 * (sum / full_cycles - 1));
+  }
+  return 0;
+}
+
+// The sampled model with sample seeds 1..seeds against the cycle model's
+// answer (from `truth_json`, a replay --json of the cycle model, or run
+// here): each seed's error and claimed bound, and how many intervals hold it.
+int coverage(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, int seeds, const std::string& truth_json,
+             bool json) {
+  using namespace ts;
+  auto store = rtl::trace_ray_store(reader);
+  nlohmann::json truth;
+  if (!truth_json.empty()) {
+    std::ifstream f(truth_json);
+    if (!f) throw UserError(fmt::format("{}: cannot read", truth_json));
+    truth = nlohmann::json::parse(f, nullptr, false);
+    if (truth.is_discarded() || !truth.contains("cycles_per_ray") || truth.value("model", "") != "cycle")
+      throw UserError(fmt::format("{}: not the JSON of a cycle-model replay", truth_json));
+  } else {
+    auto all = store->range(0, reader.header().ray_count);
+    truth = rtl::CycleModel().run(*all, reader.header(), rtl::Config());
+  }
+  const double want = truth["cycles_per_ray"].get<double>();
+  const double cycle_cpu = truth.value("sim_cpu_seconds", 0.0);
+  int covered = 0;
+  double worst = 0, bound_sum = 0, bound_max = 0, cpu_sum = 0;
+  nlohmann::json rows = nlohmann::json::array();
+  if (!json)
+    std::printf("cycle model: %.6f cycles/ray, %.2f s CPU\n%6s %14s %9s %9s %8s %8s %s\n", want, cycle_cpu, "seed",
+                "cycles/ray", "error", "bound", "cpu s", "speed-up", "holds");
+  for (int seed = 1; seed <= seeds; ++seed) {
+    opt.seed = static_cast<uint64_t>(seed);
+    rtl::SampledModel model(rtl::RunOptions{}, opt, store.get());
+    rtl::MemoryRaySource unused;
+    const nlohmann::json r = model.run(unused, reader.header(), rtl::Config());
+    const double est = r["cycles_per_ray"].get<double>(), err = est / want - 1, bound = r["error_bound"].get<double>();
+    const bool holds = r["interval"][0].get<double>() <= want && want <= r["interval"][1].get<double>();
+    covered += holds;
+    worst = std::max(worst, std::abs(err));
+    bound_sum += bound;
+    bound_max = std::max(bound_max, bound);
+    const double cpu = r["sim_seconds"].get<double>();
+    cpu_sum += cpu;
+    rows.push_back({{"seed", seed}, {"cycles_per_ray", est}, {"error", err}, {"error_bound", bound}, {"holds", holds},
+                    {"cpu_seconds", cpu}, {"units", r["units"]}, {"rays_detailed", r["rays_detailed"]},
+                    {"warmup_bias", r["warmup_bias"]}});
+    if (!json)
+      std::printf("%6d %14.6f %+8.3f%% %8.3f%% %8.3f %7.1fx %s\n", seed, est, 100 * err, 100 * bound, cpu,
+                  cycle_cpu > 0 ? cycle_cpu / cpu : 0.0, holds ? "yes" : "NO");
+  }
+  const double cpu_mean = cpu_sum / seeds;
+  if (json)
+    std::cout << nlohmann::json{{"trace", reader.path()}, {"cycle_cycles_per_ray", want}, {"cycle_cpu_seconds", cycle_cpu},
+                                {"seeds", seeds}, {"covered", covered}, {"largest_error", worst},
+                                {"mean_error_bound", bound_sum / seeds}, {"largest_error_bound", bound_max},
+                                {"mean_cpu_seconds", cpu_mean}, {"runs", rows}}
+                     .dump(2)
+              << "\n";
+  else
+    std::printf("the interval holds the cycle model's answer in %d of %d seeds; largest error %.3f%%, claimed bound "
+                "%.3f%% on average, %.3f%% at most; %.3f s CPU on average (%.1fx the cycle model)\n",
+                covered, seeds, 100 * worst, 100 * bound_sum / seeds, 100 * bound_max, cpu_mean,
+                cycle_cpu > 0 ? cycle_cpu / cpu_mean : 0.0);
   return 0;
 }
 
@@ -106,7 +220,9 @@ int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const 
 
 int main(int argc, char** argv) {
   using namespace ts;
-  std::string trace, places_csv;
+  std::string trace, places_csv, truth_json;
+  int seeds = 0;
+  bool full = false, full_only = false;
   std::vector<unsigned> thread_counts = {1, std::max(1u, std::thread::hardware_concurrency())};
   int repeat = 3;
   bool json = false;
@@ -154,6 +270,16 @@ int main(int argc, char** argv) {
       opt.target_error = std::strtod(v.c_str(), &end);
       if (v.empty() || *end || !(opt.target_error >= 0 && opt.target_error <= 1))
         usage(fmt::format("--target-error wants a number from 0 to 1, got '{}'", v).c_str(), 2);
+    } else if (a == "--seeds") {
+      seeds = static_cast<int>(u32(1, 100000));
+    } else if (a == "--truth") {
+      truth_json = value(i);
+    } else if (a == "--bias-probe-every") {
+      opt.bias_probe_every = u32(0, 1u << 24);
+    } else if (a == "--full") {
+      full = true;
+    } else if (a == "--full-only") {
+      full_only = true;
     } else if (a == "--places-out") {
       places_csv = value(i);
     } else if (a == "-h" || a == "--help") {
@@ -169,9 +295,13 @@ int main(int argc, char** argv) {
   if (trace.empty()) usage("no trace given", 2);
   try {
     const TraceReader reader(trace);
+    if (seeds > 0) {
+      opt.threads = thread_counts.back();
+      return coverage(reader, opt, seeds, truth_json, json);
+    }
     if (!places_csv.empty()) {
       opt.threads = thread_counts.back();
-      return places_out(reader, opt, places_csv);
+      return places_out(reader, opt, places_csv, full || full_only, !full_only);
     }
     auto store = rtl::trace_ray_store(reader);
     nlohmann::json rows = nlohmann::json::array();
