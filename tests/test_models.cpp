@@ -258,6 +258,107 @@ TEST(Models, HeatMapChannelsAddUpToTheReplayTotals) {
   std::filesystem::remove(exr + ".f32.json");
 }
 
+// The issue's own case: conference diffuse 256x192 with the automatic
+// camera (11,797 rays) and a target error of 2% used to simulate every unit
+// and claim a bound of 0 while reading 2.0% off. Now it is the cycle model.
+TEST(Models, SampledOnTheWholeConferenceTraceIsTheCycleModel) {
+  if (!std::filesystem::exists(std::string(TRAILSIM_SHARED_SCENES) + "/conference.glb"))
+    GTEST_SKIP() << "skipped: " << TRAILSIM_SHARED_SCENES << "/conference.glb is not there";
+  const std::string t = (std::filesystem::temp_directory_path() /
+                         ("trailsim_models_" + std::to_string(::getpid()) + "_conf256.trace"))
+                            .string();
+  run("capture " + std::string(TRAILSIM_SHARED_SCENES) + "/conference.glb --rays diffuse --method hash -o " + t);
+  const auto c = replay(t, "--model cycle");
+  const auto s = replay(t, "--model sampled --target-error 0.02");
+  std::filesystem::remove(t);
+  ASSERT_EQ(c["rays"], 11797);
+  EXPECT_EQ(s["exact"], true);
+  EXPECT_EQ(s["cycles_per_ray"].get<double>(), c["cycles_per_ray"].get<double>());
+}
+
+// The bias of a unit's edges is in the interval: with no detailed warm-up
+// at all, every unit starts in an empty table and reads high (+15% on this
+// trace); the bias probes measure that and the interval still holds the
+// cycle model's answer. Without the probes it does not, which is what the
+// probes are for.
+TEST(Models, BiasProbesKeepTheIntervalHonestWithoutWarmUp) {
+  if (!std::filesystem::exists(std::string(TRAILSIM_SHARED_SCENES) + "/conference.glb"))
+    GTEST_SKIP() << "skipped: " << TRAILSIM_SHARED_SCENES << "/conference.glb is not there";
+  const std::string t = trace("hash", "diffuse", "conference");
+  const double truth = replay(t, "--model cycle")["cycles_per_ray"].get<double>();
+  int with = 0, without = 0;
+  double bias = 0;
+  for (int seed = 1; seed <= 20; ++seed) {
+    const std::string args = "--model sampled --units 16 --unit-rays 128 --warmup-rays 0 --sample-seed " +
+                             std::to_string(seed);
+    const auto a = replay(t, args);
+    const auto b = replay(t, args + " --bias-probe-every 0");
+    with += a["interval"][0].get<double>() <= truth && truth <= a["interval"][1].get<double>();
+    without += b["interval"][0].get<double>() <= truth && truth <= b["interval"][1].get<double>();
+    EXPECT_EQ(a["warmup_bias"]["probes"], 4);
+    EXPECT_EQ(b["warmup_bias"]["probes"], 0);
+    EXPECT_NE(b.value("note", "").find("leaves the warm-up's bias out"), std::string::npos);
+    bias += a["warmup_bias"]["relative"].get<double>() / 20;
+  }
+  EXPECT_GT(bias, 0.02) << "units without warm-up start in an empty table and read high";
+  EXPECT_GE(with, 18) << "with the probes; cycle model " << truth << " cycles/ray";
+  EXPECT_LT(without, 18) << "without the probes the bias should show";
+}
+
+// The regression estimator on made-up units: an exact linear relation is
+// recovered exactly, an auxiliary that is a multiple of another is left out,
+// and with fewer than 16 units it is the ratio to events.
+TEST(Models, RegressionEstimateOnKnownUnits) {
+  std::vector<ts::rtl::UnitMeasure> u;
+  double pool_x = 0, pool_c = 0;
+  const uint64_t pool = 200;
+  for (uint64_t p = 0; p < pool; ++p) {
+    const double x = 1000 + 37.0 * double((p * 7919) % 101), c = 500 + 11.0 * double((p * 104729) % 53);
+    pool_x += x;
+    pool_c += c;
+    if (p % 10 == 3) {
+      ts::rtl::UnitMeasure m;
+      m.place = p;
+      m.events = x;
+      m.compressed_bytes = c;
+      m.cycles = 100 + 0.5 * x + 2 * c;
+      u.push_back(m);
+    }
+  }
+  ASSERT_EQ(u.size(), 20u);
+  const auto r = ts::rtl::regression_estimate(u, pool, pool_x, pool_c);
+  EXPECT_EQ(r.method, "regression");
+  ASSERT_EQ(r.auxiliaries, (std::vector<std::string>{"events", "compressed_bytes"}));
+  EXPECT_NEAR(r.total, 100.0 * pool + 0.5 * pool_x + 2 * pool_c, 1e-6 * r.total);
+  EXPECT_NEAR(r.slope[0], 0.5, 1e-9);
+  EXPECT_NEAR(r.slope[1], 2.0, 1e-9);
+  EXPECT_NEAR(r.intercept, 100.0, 1e-6);
+  EXPECT_LT(r.se, 1e-6 * r.total);
+  EXPECT_EQ(r.dof, 17u);
+  // Noise in y shows in the standard error.
+  auto noisy = u;
+  for (std::size_t i = 0; i < noisy.size(); ++i) noisy[i].cycles += (i % 2 ? 50.0 : -50.0);
+  EXPECT_GT(ts::rtl::regression_estimate(noisy, pool, pool_x, pool_c).se, 100.0);
+  // Compressed bytes a multiple of the events: one slope.
+  auto collinear = u;
+  for (auto& m : collinear) m.compressed_bytes = 3 * m.events;
+  const auto rc = ts::rtl::regression_estimate(collinear, pool, pool_x, 3 * pool_x);
+  EXPECT_EQ(rc.auxiliaries, std::vector<std::string>{"events"});
+  // No compressed bytes (rays in memory): the events alone.
+  EXPECT_EQ(ts::rtl::regression_estimate(u, pool, pool_x, -1).auxiliaries, std::vector<std::string>{"events"});
+  // Few units: the ratio of cycles to events.
+  const std::vector<ts::rtl::UnitMeasure> few(u.begin(), u.begin() + 8);
+  const auto rr = ts::rtl::regression_estimate(few, pool, pool_x, pool_c);
+  EXPECT_EQ(rr.method, "ratio");
+  double sy = 0, sx = 0;
+  for (const auto& m : few) {
+    sy += m.cycles;
+    sx += m.events;
+  }
+  EXPECT_NEAR(rr.total, sy / sx * pool_x, 1e-9 * rr.total);
+  EXPECT_EQ(rr.dof, 7u);
+}
+
 TEST(Models, TargetErrorStopsBelowItsTarget) {
   const std::string t = trace("hash", "diffuse", "large");
   for (double target : {0.2, 0.05}) {
