@@ -332,10 +332,13 @@ def relative_speed_chart(rel_rows: list[dict], out: str | Path) -> Path:
 
 def speed_accuracy_points(rows: list[dict]) -> list[dict]:
     """One point per (scene, ray type, trace, model, setting), over its runs
-    (one per sample seed; rows without a trace name pool their traces): the mean and the largest relative error in
-    cycles per ray against the cycle model, the median simulated rays per
-    host second and speed-up over the cycle model, and the mean error bound
-    the model claims (None where it claims none)."""
+    (one per sample seed and thread count, n the runs at one count; rows
+    without a trace name pool their traces): the mean and the largest relative error in cycles per ray
+    against the cycle model, the median simulated rays per host (CPU) second
+    and speed-up over the cycle model, the mean error bound the model claims
+    (None where it claims none), and the median wall-clock speed-up over the
+    cycle model on one thread and on the most threads the runs had (with
+    that count), None where no run had them."""
     groups: dict[tuple[str, str, str, str, str], list[dict]] = defaultdict(list)
     for r in rows:
         trace = Path(str(r["trace"])).name if r.get("trace") else ""
@@ -346,17 +349,33 @@ def speed_accuracy_points(rows: list[dict]) -> list[dict]:
         v = [S.number(r.get(key)) for r in rs]
         return [x for x in v if x is not None and (not positive or x > 0)]
 
+    def median(v):
+        return statistics.median(v) if v else None
+
     pts = []
     for (scene, ray_type, trace, model, setting), rs in sorted(groups.items()):
         errs, speeds, bounds = vals(rs, "rel_error"), vals(rs, "rays_per_second", True), vals(rs, "error_bound")
         ups, rays = vals(rs, "speedup_vs_cycle", True), vals(rs, "rays", True)
+        counts = [int(t) for t in vals(rs, "threads", True)]
+        most = max(counts) if counts else None
+        on = {t: [r for r in rs if S.number(r.get("threads")) == t] for t in {1, most} if t}
+        # Runs of one setting: one per seed at each thread count (the same
+        # answer at every count), so n counts those at one count.
+        per_count: dict = defaultdict(int)
+        for r in rs:
+            per_count[S.number(r.get("threads"))] += 1
         pts.append({"scene": scene, "ray_type": ray_type, "trace": trace, "rays": max(rays) if rays else None,
-                    "model": model, "setting": setting, "n": len(rs),
+                    "model": model, "setting": setting, "n": max(per_count.values()),
                     "rel_error": statistics.fmean(errs) if errs else None,
                     "max_rel_error": max(errs) if errs else None,
-                    "rays_per_second": statistics.median(speeds) if speeds else None,
-                    "speedup_vs_cycle": statistics.median(ups) if ups else None,
-                    "error_bound": statistics.fmean(bounds) if bounds else None})
+                    "rays_per_second": median(speeds),
+                    "speedup_vs_cycle": median(ups),
+                    "error_bound": statistics.fmean(bounds) if bounds else None,
+                    "max_error_bound": max(bounds) if bounds else None,
+                    "wall_speedup_1_thread": median(vals(on.get(1, []), "wall_speedup_vs_cycle", True)),
+                    "threads_most": most,
+                    "wall_speedup_most_threads": median(vals(on.get(most, []), "wall_speedup_vs_cycle", True)),
+                    "wall_rays_per_second_most_threads": median(vals(on.get(most, []), "wall_rays_per_second", True))})
     return pts
 
 
@@ -364,8 +383,9 @@ def speed_accuracy_chart(rows: list[dict], out: str | Path) -> Path:
     """Speed against accuracy of the unit models, one panel per scene and ray
     type: x the error in cycles per ray against the cycle model (%; the
     marker at the mean over the runs, the bar out to the largest), y
-    simulated rays per host second (log); dotted, the error bound the model
-    claims (its 95% half-width)."""
+    simulated rays per host (CPU) second (log); dotted, the error bound the
+    model claims (its 95% half-width); hollow, the same runs' rays per
+    wall-clock second on the most threads they had."""
     pts = [p for p in speed_accuracy_points(rows) if p["rel_error"] is not None and p["rays_per_second"]]
     panels = sorted({(p["scene"], p["ray_type"], p["trace"]) for p in pts})
     ncol = min(2, max(1, len(panels)))
@@ -382,7 +402,7 @@ def speed_accuracy_chart(rows: list[dict], out: str | Path) -> Path:
         rays = max((p["rays"] or 0) for p in mine)
         ax.set_title(f"{scene}, {ray_type} rays" + (f", {trace}" if trace else "") +
                      (f", {rays:,.0f} rays" if rays else "") + ": speed against accuracy", fontsize=9)
-        bound_drawn = False
+        bound_drawn = wall_drawn = False
         # The x range holds the sampled points and their bounds; a point
         # further right (the functional model, 7-23% off) sits at the edge.
         reach = [100 * max(p["max_rel_error"] or 0, p["error_bound"] or 0) for p in mine if p["model"] != "functional"]
@@ -409,18 +429,30 @@ def speed_accuracy_chart(rows: list[dict], out: str | Path) -> Path:
                 bound_drawn = True
             label = p["model"] + ("" if p["setting"] in ("default", "reference") else f" {p['setting']}")
             if p["speedup_vs_cycle"]:
-                label += f" ({p['speedup_vs_cycle']:.1f}x)"
+                label += f" ({p['speedup_vs_cycle']:.1f}x"
+                if p.get("threads_most") and p["threads_most"] > 1 and p.get("wall_speedup_most_threads"):
+                    label += f", wall {p['wall_speedup_most_threads']:.1f}x on {p['threads_most']} threads"
+                label += ")"
+            # The same runs on the most threads, in wall-clock rays per
+            # second: a hollow marker above, joined to the point.
+            yw = p.get("wall_rays_per_second_most_threads")
+            if p.get("threads_most") and p["threads_most"] > 1 and yw:
+                ax.plot([x, x], [y, yw], color=c, linewidth=0.6)
+                ax.plot([x], [yw], "o", markersize=7, markerfacecolor="none", color=c)
+                wall_drawn = True
             ax.annotate(" " + label, (x, y), fontsize=7)
         ax.set_yscale("log")
         ax.set_xlabel("error in cycles per ray vs the cycle model (%): mean, bar to the largest")
-        ax.set_ylabel("simulated rays per host second")
+        ax.set_ylabel("simulated rays per second (filled: CPU, hollow: wall clock)")
         ax.set_xlim(left=min(-0.2, ax.get_xlim()[0]))
         if right is not None:
             ax.set_xlim(right=right * 1.05)
         ax.grid(True, which="both", alpha=0.3)
-        if bound_drawn:
-            ax.text(0.99, 0.02, "dotted: the 95% error bound the model claims", transform=ax.transAxes, ha="right",
-                    va="bottom", fontsize=7, color="#777777")
+        notes = (["dotted: the 95% error bound the model claims"] if bound_drawn else []) + \
+            (["hollow: rays per wall-clock second on the most threads"] if wall_drawn else [])
+        if notes:
+            ax.text(0.99, 0.02, "; ".join(notes), transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                    color="#777777")
     for k in range(len(panels), nrow * ncol):
         axes[k // ncol][k % ncol].axis("off")
     missing = sorted({str(r.get("model")) for r in rows} - set(models))

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <ctime>
 #include <map>
+#include <set>
 #include <memory>
 
 #include "core/error.h"
@@ -106,6 +107,15 @@ class TraceStore final : public RayStore {
       }
     }
     return out;
+  }
+  uint64_t chunk_end(uint64_t ray) const override {
+    std::size_t lo = 0, hi = r_.chunk_count();
+    while (hi - lo > 1) {
+      const std::size_t mid = (lo + hi) / 2;
+      if (r_.chunk_info(mid).first_ray <= ray) lo = mid;
+      else hi = mid;
+    }
+    return lo < r_.chunk_count() ? r_.chunk_info(lo).first_ray + r_.chunk_info(lo).ray_count : ray;
   }
   double compressed_bytes_in(uint64_t b, uint64_t e) const override {
     // From the index alone: the chunks are in ray order.
@@ -215,6 +225,7 @@ class SharedStore final : public RayStore {
   uint64_t total_events() const override { return s_.total_events(); }
   uint64_t events_in(uint64_t b, uint64_t e) const override { return s_.events_in(b, e); }
   double compressed_bytes_in(uint64_t b, uint64_t e) const override { return s_.compressed_bytes_in(b, e); }
+  uint64_t chunk_end(uint64_t ray) const override { return s_.chunk_end(ray); }
   void visit(uint64_t b, uint64_t e, const std::function<void(std::span<const Event>)>& f) const override {
     s_.visit(b, e, f);
   }
@@ -360,7 +371,13 @@ class UnitRunner {
     // one ray after another. (Interleaving them as the slots run them was
     // tried: conference 512x384 read 0.05% higher with a warm-up of 256
     // rays, the same with 1024, and it cost 7% more host time.)
-    const uint64_t fb = wb >= F ? wb - F : 0;
+    uint64_t fb = wb >= F ? wb - F : 0;
+    // Where the warming would start a chunk that nothing else reads, it
+    // starts at the next chunk instead, as long as half its rays are left:
+    // decoding was a fifth of the sampled model's time on dragon, and 2048
+    // rays (a unit with default chunks) after 768 + 256 start a chunk
+    // (conference 512x384 read the same with 512 warming rays as with 2048).
+    if (const uint64_t nb = store_.chunk_end(fb); nb > fb && nb <= wb && wb - nb >= F / 2) fb = nb;
     cycle_opt_.before_run = [&](MemorySystem& mem, const AddressMap& am) {
       store_.visit(fb, wb, [&](std::span<const Event> ev) { warm_ray(mem, am, sram_, ev); });
     };
@@ -441,12 +458,18 @@ std::vector<UnitMeasure> measure_units(const RayStore& store, const TraceHeader&
   const uint64_t count = place_count(store.size(), opt.unit_rays);
   for (const UnitRun& r : places)
     TS_ASSERT(r.place < count, fmt::format("place {} of a trace of {} places", r.place, count));
-  const unsigned threads = static_cast<unsigned>(std::min<uint64_t>(thread_count(opt.threads), places.size()));
-  // Units are handed out in the order given; each result goes to its own
+  // Runs are handed out in the order given, a group at a time (a run and
+  // those after it marked after_previous); each result goes to its own
   // index, so the output does not depend on which thread ran what. An error
   // stops the hand-out; the one of the lowest index is rethrown, which is
   // the same error whatever the thread count (every lower index was handed
   // out before it and runs to its end).
+  std::vector<std::size_t> group;  // the first run of each group, and the end
+  for (std::size_t i = 0; i < places.size(); ++i)
+    if (i == 0 || !places[i].after_previous) group.push_back(i);
+  const std::size_t groups = group.size();
+  group.push_back(places.size());
+  const unsigned threads = static_cast<unsigned>(std::min<uint64_t>(thread_count(opt.threads), groups));
   std::atomic<uint64_t> next{0}, done{0};
   std::atomic<bool> stop{false};
   std::vector<std::exception_ptr> errors(places.size());
@@ -454,15 +477,18 @@ std::vector<UnitMeasure> measure_units(const RayStore& store, const TraceHeader&
   auto work = [&](const RayStore& s, unsigned t, bool report) {
     const double c0 = thread_cpu_seconds();
     UnitRunner runner(s, header, config, opt);
-    for (uint64_t i; !stop.load() && (i = next.fetch_add(1)) < places.size();) {
-      try {
-        out[i] = runner.measure(places[i]);
-      } catch (...) {
-        errors[i] = std::current_exception();
-        stop = true;
+    for (uint64_t g; !stop.load() && (g = next.fetch_add(1)) < groups;) {
+      for (std::size_t i = group[g]; i < group[g + 1]; ++i) {
+        try {
+          out[i] = runner.measure(places[i]);
+        } catch (...) {
+          errors[i] = std::current_exception();
+          stop = true;
+          break;
+        }
+        const uint64_t d = done.fetch_add(1) + 1;
+        if (report && progress) progress(d);
       }
-      const uint64_t d = done.fetch_add(1) + 1;
-      if (report && progress) progress(d);
     }
     cpu[t] = thread_cpu_seconds() - c0;
   };
@@ -720,17 +746,17 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   RegressionEstimate reg;
   bool exact = false;
   for (bool first_round = true;; first_round = false) {
-    // The places this round adds, in rank order (the last place in the
-    // first round), then the bias probes it adds: evenly spaced over the
-    // sample in rank order, one in bias_probe_every and at least 4.
-    std::vector<uint64_t> ranks, probe_ranks;
-    std::vector<UnitRun> todo;
+    // The places this round adds, in rank order, each followed by its bias
+    // probe where it has one (so that the probe reads the chunks its unit
+    // just read); the last place in the first round; the probes of places
+    // measured before. The probes are evenly spaced over the sample in rank
+    // order, one in bias_probe_every and at least 4.
+    std::vector<uint64_t> ranks;
     for (uint64_t p : picks)
       if (!sampled.count(p)) ranks.push_back(p);
     std::sort(ranks.begin(), ranks.end());
     ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-    for (uint64_t r : ranks) todo.push_back({order[r], W, T});
-    if (first_round && places > 1) todo.push_back({last, W, T});
+    std::set<uint64_t> probe_set;
     if (opt_.bias_probe_every > 0) {
       std::vector<uint64_t> all;
       for (const auto& [r, m] : sampled) all.push_back(r);
@@ -738,12 +764,28 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
       std::sort(all.begin(), all.end());
       const uint64_t m = all.size();
       const uint64_t k = std::min<uint64_t>(m, std::max<uint64_t>(4, (m + opt_.bias_probe_every - 1) / opt_.bias_probe_every));
-      for (uint64_t i = 0; i < k; ++i) {
-        const uint64_t r = all[(2 * i + 1) * m / (2 * k)];
-        if (!probed.count(r)) probe_ranks.push_back(r);
+      for (uint64_t i = 0; i < k; ++i)
+        if (const uint64_t r = all[(2 * i + 1) * m / (2 * k)]; !probed.count(r)) probe_set.insert(r);
+    }
+    enum class Kind { Unit, Probe, Last };
+    std::vector<UnitRun> todo;
+    std::vector<std::pair<Kind, uint64_t>> what;  // per run: what it measures, and its rank
+    for (uint64_t r : ranks) {
+      todo.push_back({order[r], W, T});
+      what.push_back({Kind::Unit, r});
+      if (probe_set.erase(r)) {
+        todo.push_back({order[r], W2, kMaxTail, true});
+        what.push_back({Kind::Probe, r});
       }
     }
-    for (uint64_t r : probe_ranks) todo.push_back({order[r], W2, kMaxTail});
+    if (first_round && places > 1) {
+      todo.push_back({last, W, T});
+      what.push_back({Kind::Last, last});
+    }
+    for (uint64_t r : probe_set) {
+      todo.push_back({order[r], W2, kMaxTail});
+      what.push_back({Kind::Probe, r});
+    }
     // No false zero: a sample that would simulate as many rays in detail as
     // the trace holds is no cheaper than the cycle model, which is exact.
     uint64_t would = detailed;
@@ -758,9 +800,11 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
     for (std::size_t i = 0; i < got.size(); ++i) {
       detailed += got[i].rays_detailed;
       warmed += got[i].rays_warmed;
-      if (i < ranks.size()) sampled[ranks[i]] = got[i];
-      else if (i >= todo.size() - probe_ranks.size()) probed[probe_ranks[i - (todo.size() - probe_ranks.size())]] = got[i];
-      else tail = got[i];
+      switch (what[i].first) {
+        case Kind::Unit: sampled[what[i].second] = got[i]; break;
+        case Kind::Probe: probed[what[i].second] = got[i]; break;
+        case Kind::Last: tail = got[i]; break;
+      }
     }
     // The regression estimate of the pool, plus the measured last place.
     std::vector<UnitMeasure> in_order;

@@ -58,6 +58,9 @@ class RayStore {
     (void)end;
     return -1;
   }
+  /// The first ray after the chunk that holds `ray`, where the store reads
+  /// rays in chunks (a trace file); `ray` itself where it holds them all.
+  virtual uint64_t chunk_end(uint64_t ray) const { return ray; }
   /// A store over the same rays for one more thread. Contract: a store is
   /// used by one thread at a time (a trace store keeps the chunks it read
   /// last), so each worker of the sampled model reads through its own fork;
@@ -164,6 +167,9 @@ std::vector<UnitMeasure> measure_places(const RayStore& store, const TraceHeader
 /// rays after it (the tail ends sooner when every ray of the unit is done).
 struct UnitRun {
   uint64_t place = 0, warmup_rays = 0, tail_rays = 0;
+  /// Run right after the run before it, on the same thread: it reads the
+  /// same chunks (a bias probe after its unit), which are then decoded once.
+  bool after_previous = false;
 };
 /// The same, each unit run as `runs` says.
 std::vector<UnitMeasure> measure_units(const RayStore& store, const TraceHeader& header, const Config& config,

@@ -7,7 +7,7 @@
 //   bench_sampled TRACE [--threads 1,2,...] [--repeat R] [--json]
 //                 [--units N] [--unit-rays U] [--warmup-rays W] [--warm-rays F] [--tail-rays T]
 //                 [--target-error E] [--sample-seed S]
-//   bench_sampled TRACE --places-out FILE.csv [--full | --full-only] [--threads N] [--unit-rays U ...]
+//   bench_sampled TRACE --places-out FILE.csv [--full | --full-only] [--every K] [--threads N] [--unit-rays U ...]
 //   bench_sampled TRACE --seeds S [--truth CYCLE.json] [--threads N] [--units N ...]
 //
 // --seeds runs the sampled model with sample seeds 1..S and says, seed by
@@ -21,7 +21,8 @@
 // and its share of the compressed chunk bytes; with --full also its cycles
 // in the cycle model's run of the whole trace (the same Little's law over
 // the same rays), so that the warm-up's bias shows place by place
-// (--full-only: that alone, the places' own runs left out, cycles 0). Those rows are the study
+// (--full-only: that alone, the places' own runs left out, cycles 0;
+// --every K: only every K-th place, and the last). Those rows are the study
 // behind the sampled model's estimator: with every place measured, any
 // sample can be drawn again offline (a unit's measure depends only on its
 // place and the options).
@@ -54,12 +55,14 @@ namespace {
                "usage: bench_sampled TRACE [--threads 1,2,...] [--repeat R] [--json]\n"
                "                     [--units N] [--unit-rays U] [--warmup-rays W] [--warm-rays F] [--tail-rays T]\n"
                "                     [--target-error E] [--sample-seed S] [--bias-probe-every K]\n"
-               "       bench_sampled TRACE --places-out FILE.csv [--full | --full-only] [--threads N] [--unit-rays U ...]\n"
+               "       bench_sampled TRACE --places-out FILE.csv [--full | --full-only] [--every K] [--threads N]\n"
+               "                     [--unit-rays U ...]\n"
                "       bench_sampled TRACE --seeds S [--truth CYCLE.json] [--threads N] [--units N ...]\n"
                "  --threads: thread counts to time (default 1 and all cores, %u here)\n"
                "  --places-out: measure every place and write a CSV row per place (the estimator study)\n"
                "  --full: also run the cycle model on the whole trace and give each place's cycles in it\n"
                "  --full-only: only that (no place's own run)\n"
+               "  --every K: only every K-th place (and the last)\n"
                "  --seeds: coverage of the interval over sample seeds 1..S, against the cycle model\n"
                "  other options as trailsim replay's for the sampled model (and --bias-probe-every)\n",
                std::max(1u, std::thread::hardware_concurrency()));
@@ -68,22 +71,24 @@ namespace {
 
 // Every place measured, one row each, for the estimator study.
 int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const std::string& path, bool full,
-               bool measure) {
+               bool measure, uint64_t every) {
   using namespace ts;
   auto store = rtl::trace_ray_store(reader);
   const rtl::SamplePlan plan = rtl::plan_sample(*store, reader.header(), opt);
   std::vector<uint64_t> rank_of(plan.places, ~0ull);
   for (uint64_t r = 0; r < plan.order.size(); ++r) rank_of[plan.order[r]] = r;
-  std::vector<uint64_t> all(plan.places);
-  for (uint64_t p = 0; p < plan.places; ++p) all[p] = p;
+  std::vector<uint64_t> all;  // every `every`-th place, and the last
+  for (uint64_t p = 0; p < plan.places; ++p)
+    if (p % every == 0 || p + 1 == plan.places) all.push_back(p);
   double cpu = 0;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<rtl::UnitMeasure> m(plan.places);
-  if (measure)
-    m = rtl::measure_places(*store, reader.header(), rtl::Config(), opt, all, cpu, [&](uint64_t d) {
-      if (d % 64 == 0) progress_line(fmt::format("bench_sampled: {} / {} places", d, plan.places));
+  if (measure) {
+    const auto got = rtl::measure_places(*store, reader.header(), rtl::Config(), opt, all, cpu, [&](uint64_t d) {
+      if (d % 64 == 0) progress_line(fmt::format("bench_sampled: {} / {} places", d, all.size()));
     });
-  else
+    for (const auto& g : got) m[g.place] = g;
+  } else
     for (uint64_t p = 0; p < plan.places; ++p) {
       m[p].rays = (p + 1 == plan.places ? reader.header().ray_count : (p + 1) * opt.unit_rays) - p * opt.unit_rays;
       m[p].events = double(store->events_in(p * opt.unit_rays, p * opt.unit_rays + m[p].rays));
@@ -129,7 +134,7 @@ int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const 
   std::ostringstream csv;
   csv << "place,rank,mean_x,mean_y,rays,events,cycles,node_fetch,box_test,descend,leaf,tri_test,backtrack,hash_read,"
          "restart_fetch,parent_step,stack_op,tmask_cull,compressed_bytes,cycles_in_full_run\n";
-  for (uint64_t p = 0; p < plan.places; ++p) {
+  for (uint64_t p : all) {
     std::array<uint64_t, kEventKindMax + 1> kinds{};
     const uint64_t b = p * U, e = p == plan.places - 1 ? n : b + U;
     store->visit(b, e, [&](std::span<const Event> ev) {
@@ -143,8 +148,9 @@ int places_out(const ts::TraceReader& reader, ts::rtl::SampleOptions opt, const 
     csv << fmt::format(",{:.1f},{:.6f}\n", comp[p], full ? in_full[p] : 0.0);
   }
   write_file_atomic(path, csv.str());
-  std::fprintf(stderr, "bench_sampled: %llu places measured in %.1f s wall (%.1f s CPU of the other threads) -> %s\n",
-               static_cast<unsigned long long>(plan.places), wall, cpu, path.c_str());
+  std::fprintf(stderr, "bench_sampled: %zu of %llu places measured in %.1f s wall (%.1f s CPU of the other threads) -> %s\n",
+               measure ? all.size() : std::size_t{0}, static_cast<unsigned long long>(plan.places), wall, cpu,
+               path.c_str());
   if (full) {
     double sum = 0;
     for (double v : in_full) sum += v;
@@ -223,6 +229,7 @@ int main(int argc, char** argv) {
   std::string trace, places_csv, truth_json;
   int seeds = 0;
   bool full = false, full_only = false;
+  uint64_t every = 1;
   std::vector<unsigned> thread_counts = {1, std::max(1u, std::thread::hardware_concurrency())};
   int repeat = 3;
   bool json = false;
@@ -278,6 +285,8 @@ int main(int argc, char** argv) {
       opt.bias_probe_every = u32(0, 1u << 24);
     } else if (a == "--full") {
       full = true;
+    } else if (a == "--every") {
+      every = u32(1, 1u << 24);
     } else if (a == "--full-only") {
       full_only = true;
     } else if (a == "--places-out") {
@@ -301,7 +310,7 @@ int main(int argc, char** argv) {
     }
     if (!places_csv.empty()) {
       opt.threads = thread_counts.back();
-      return places_out(reader, opt, places_csv, full || full_only, !full_only);
+      return places_out(reader, opt, places_csv, full || full_only, !full_only, every);
     }
     auto store = rtl::trace_ray_store(reader);
     nlohmann::json rows = nlohmann::json::array();
