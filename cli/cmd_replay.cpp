@@ -51,8 +51,8 @@ void register_replay(CLI::App& app) {
       ->check(CLI::Range(0u, 1u << 24))
       ->capture_default_str();
   g->add_option("--tail-rays", a->sample.tail_rays,
-                "rays simulated in detail after each unit, at least: the tail lasts until the unit's rays are done, "
-                "so that they end among others")
+                "the most rays simulated in detail after each unit, so that its rays end among others (fewer when "
+                "they are done sooner; the bias probes' tail lasts until they are)")
       ->check(CLI::Range(1u, 1u << 24))
       ->capture_default_str();
   g->add_option("--units", a->sample.units, "sample units to start with (at least 2)")

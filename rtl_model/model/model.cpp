@@ -21,7 +21,8 @@ const ModelEntry kModels[] = {
      [](const RunOptions& o) -> std::unique_ptr<Model> { return std::make_unique<CycleModel>(o); }},
     {"functional", "event counts with fixed latencies and functional caches, no contention (fast, approximate timing)",
      [](const RunOptions& o) -> std::unique_ptr<Model> { return std::make_unique<FunctionalModel>(o); }},
-    {"sampled", "the cycle model on a systematic sample of ray units with warm-up, with a 95% confidence interval",
+    {"sampled", "the cycle model on a stratified random sample of ray units, each after a warm-up, with a 95% "
+                "interval that holds the warm-up's measured bias (units on --threads threads)",
      [](const RunOptions& o) -> std::unique_ptr<Model> { return std::make_unique<SampledModel>(o, SampleOptions{}); }},
 };
 }  // namespace

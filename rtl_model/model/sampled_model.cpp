@@ -298,22 +298,10 @@ double student_t975(uint64_t dof) {
 
 namespace {
 
-// One thread's detailed runs, one unit at a time. Each unit is one detailed
-// run over its W warm-up rays, its U rays and tail rays until its rays are
-// done (so that they run to their end among others, as they would in the
-// whole run; TailSource), after the
-// F rays before the warm-up have warmed the caches functionally. Its cycles
-// come from Little's law: the cycles a stretch of rays takes is the sum of
-// their latencies over the rays in flight, y = sum(retire - dispatch) /
-// occupancy. (The difference of two runs' end times, W+U rays against W
-// alone, is biased low: a long ray in the warm-up ends both runs and hides
-// the unit's work; dispatch-to-dispatch intervals need a warm-up as long as
-// the longest ray to see the slots it holds.) The last place holds the final
-// drain, when the table empties: it is measured by its dispatch times, y =
-// end - dispatch of its first ray.
 // The rays of one unit's detailed run: its warm-up rays and its own, then
 // tail rays until every ray of the unit is done (and at least until
-// `min_end`), or the range given runs out. A tail that ends while the
+// `min_end`), or the range given runs out (at most T tail rays for the
+// sample's units). A tail that ends while the
 // unit's longest rays still run leaves them to finish in a table that
 // empties, faster than in the whole run: on conference 512x384 (warm-up 512
 // rays) a tail of at most 64 rays read 0.09% lower than one that lasted until
@@ -352,6 +340,18 @@ class TailSource final : public RaySource {
 // the range the run reads from).
 constexpr uint64_t kMaxTail = 1u << 20;
 
+// One thread's detailed runs, one unit at a time. Each unit is one detailed
+// run over its W warm-up rays, its U rays and at most T tail rays (fewer when
+// its rays are done sooner; a probe's tail lasts until they are: TailSource),
+// after the F rays before the warm-up have warmed the caches functionally.
+// Its cycles come from Little's law: the cycles a stretch of rays takes is
+// the sum of their latencies over the rays in flight, y = sum(retire -
+// dispatch) / occupancy. (The difference of two runs' end times, W+U rays
+// against W alone, is biased low: a long ray in the warm-up ends both runs
+// and hides the unit's work; dispatch-to-dispatch intervals need a warm-up as
+// long as the longest ray to see the slots it holds.) The last place holds
+// the final drain, when the table empties: it is measured by its dispatch
+// times, y = end - dispatch of its first ray.
 class UnitRunner {
  public:
   UnitRunner(const RayStore& store, const TraceHeader& header, const Config& config, const SampleOptions& opt)
@@ -374,9 +374,10 @@ class UnitRunner {
     uint64_t fb = wb >= F ? wb - F : 0;
     // Where the warming would start a chunk that nothing else reads, it
     // starts at the next chunk instead, as long as half its rays are left:
-    // decoding was a fifth of the sampled model's time on dragon, and 2048
-    // rays (a unit with default chunks) after 768 + 256 start a chunk
-    // (conference 512x384 read the same with 512 warming rays as with 2048).
+    // decoding was a fifth of the sampled model's time on dragon. With the
+    // default chunks of 1024 rays a unit of 2048 starts a chunk, and 768
+    // warming and 256 warm-up rays fill the one before it (conference
+    // 512x384 read the same with 512 warming rays as with 2048).
     if (const uint64_t nb = store_.chunk_end(fb); nb > fb && nb <= wb && wb - nb >= F / 2) fb = nb;
     cycle_opt_.before_run = [&](MemorySystem& mem, const AddressMap& am) {
       store_.visit(fb, wb, [&](std::span<const Event> ev) { warm_ray(mem, am, sram_, ev); });
@@ -853,11 +854,13 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
     if (opt_.target_error <= 0 || rel <= opt_.target_error) break;
     // More units: each stratum split into f, its place kept in the part
     // that holds it and one drawn in each other part, so the sample stays
-    // one unit per stratum and what was measured is kept. f from the
-    // variance so far (the half-width falls as one over the root of the
-    // units), a fifth more since that variance is itself an estimate, and
-    // at least 2, at most 8 a round.
-    const double need = (rel / opt_.target_error) * (rel / opt_.target_error) * 1.2;
+    // one unit per stratum and what was measured is kept. f as if the
+    // half-width fell as one over the root of the units, at least 2 and at
+    // most 8 a round. It falls faster (finer strata follow the image more
+    // closely, and t and the fit's degrees of freedom shrink): from 16 to
+    // 128 units of 2048 rays as m^-0.8 on conference 6.3M and m^-0.6 on
+    // dragon 3.7M, so this overshoots rather than adding rounds.
+    const double need = (rel / opt_.target_error) * (rel / opt_.target_error);
     const uint64_t f = std::isfinite(need) ? std::clamp<uint64_t>(static_cast<uint64_t>(std::ceil(need)), 2, 8) : 2;
     if (units * f > pool) {
       picks.resize(pool);  // finer than one place a stratum: take them all

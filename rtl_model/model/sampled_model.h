@@ -3,25 +3,35 @@
 // on a stratified random sample of units of U consecutive rays, each run in
 // detail with W warm-up rays before it (they fill the slots and queues and
 // are not measured), after F rays before those have warmed the caches
-// functionally (model/warm.h) and T tail rays after it (so its last rays finish among
-// others, not in an emptying unit). A unit's cycles follow from Little's law:
-// the sum of its rays' latencies over the slots of the table. The rays
-// between units are not simulated: their events are not even decoded, only
-// the ray records (each place's events and mean pixel, to plan the sample).
-// The last place of the grid, which holds the final drain, is always
-// measured and counted as it is. The other places are ordered band by band
-// over the image (column bands as wide as a place, serpentine) and cut into
-// equal strata, one unit drawn at random in each: a stratum is a compact
-// patch of the image, and cost per event varies smoothly over the image (in
-// trace order a stratum is a stripe of rows and mixes the image's columns).
-// The estimate is a ratio estimator (Cochran, Sampling Techniques, ch. 6):
-// cycles per event, measured on the units, times the events of the rest of
-// the trace (known from its index without reading it), per ray. Cycles per
-// event varies far less from unit to unit than cycles per ray does, since
-// the events are the work. The 95% confidence interval comes from Student's
-// t on the residuals y - R x of neighbouring strata; with a target error E
-// it doubles the number of units (each stratum split in two) until the interval's relative
-// half-width is below E, or every ray is in a unit (then it says so).
+// functionally (model/warm.h), and at most T tail rays after it (so its last
+// rays finish among others, not in an emptying unit). A unit's cycles follow
+// from Little's law: the sum of its rays' latencies over the mean rays in
+// flight. The rays between units are not simulated: their events are not
+// even decoded; what the trace's index says of each chunk (its events, its
+// compressed bytes, where its rays lie in the image) plans the sample and
+// carries the estimate to them. The last place of the grid, which holds the
+// final drain, is always measured and counted as it is. The other places
+// are ordered band by band over the image (column bands as wide as a place,
+// serpentine) and cut into equal strata, one unit drawn at random in each:
+// a stratum is a compact patch of the image, and cost per event varies
+// smoothly over the image.
+//
+// The estimate is a regression estimator (Cochran, Sampling Techniques, 7.1):
+// a unit's cycles fitted on an intercept, its events and its compressed
+// bytes, applied to the pool's totals (regression_estimate below; with few
+// units the ratio to events). Its 95% interval: Student's t on the
+// differences of neighbouring strata's residuals (Cochran 8.7). A unit's
+// edges bias it (its first rays start in an empty table, its last ones end
+// in an emptying one); bias probes, units run again with twice the warm-up
+// and a tail that lasts until their rays are done, measure that bias; the
+// estimate is corrected by it and its uncertainty joins the interval. With a
+// target error E the sample grows (each stratum split into parts) until the
+// interval's relative half-width is below E. A sample whose detailed runs
+// would simulate as many rays as the trace holds is no cheaper than the
+// cycle model, which then runs on every ray instead and is exact (no false
+// zero: such a sample still carried the bias of its units' edges).
+// Units are independent runs: measure_units runs them on a pool of threads,
+// and the answer is the same for any number.
 #include <functional>
 #include <memory>
 #include <span>
