@@ -35,6 +35,17 @@ if(TARGET bench_rtl)
   set_tests_properties(BenchRtl.BadArgumentsExitNonZero PROPERTIES LABELS unit WILL_FAIL TRUE)
 endif()
 
+if(TARGET bench_sampled)
+  add_test(NAME BenchSampled.RefusesAnUnknownOption COMMAND bench_sampled --nope)
+  set_tests_properties(BenchSampled.RefusesAnUnknownOption PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "bench_sampled: error: unknown option --nope")
+  add_test(NAME BenchSampled.WantsATrace COMMAND bench_sampled --threads 1,2)
+  set_tests_properties(BenchSampled.WantsATrace PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "bench_sampled: error: no trace given")
+  add_test(NAME BenchSampled.RefusesABadThreadCount COMMAND bench_sampled t.trace --threads 1,x)
+  set_tests_properties(BenchSampled.RefusesABadThreadCount PROPERTIES LABELS unit WILL_FAIL TRUE)
+endif()
+
 # Layering (README.md, "Layout"): every include arrow points down the floors
 # tests -> cli -> rtl_model, cuda -> traces -> sim. The second test runs the
 # checker on a fixture tree with one upward include, which it must refuse.

@@ -43,8 +43,10 @@ SAMPLED_SETTINGS = [
     ("units=128 of 1024 rays", ["--units", "128", "--unit-rays", "1024"]),
     # Fewer, longer units: the warm-up and cache warming of each is paid once.
     ("units=32 of 4096 rays", ["--units", "32", "--unit-rays", "4096"]),
+    # From 32 units: a pilot of 16 rests on few degrees of freedom and its
+    # bound is far above what more units give, so it asks for too many.
     ("target=2%", ["--target-error", "0.02", "--units", "16"]),
-    ("target=1%", ["--target-error", "0.01", "--units", "16"]),
+    ("target=1%", ["--target-error", "0.01", "--units", "32"]),
 ]
 
 
