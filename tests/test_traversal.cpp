@@ -309,6 +309,54 @@ TEST(Rays, DeterministicAndSecondaryCountsAddUp) {
   EXPECT_NE(0, std::memcmp(d1.rays.data(), d2.rays.data(), std::min(d1.rays.size(), d2.rays.size()) * sizeof(Ray)));
 }
 
+// The batch made range by range, with any cuts, is the batch made whole: the
+// same rays bit for bit, pixels, resume points and triangles left, and the
+// same not-generated count; count() agrees on any number of threads.
+TEST(Rays, GeneratorRangesMakeTheBatchMadeWhole) {
+  const auto& b = test::built("default");
+  const SceneView v = b.view();
+  RayOptions o;
+  o.width = 40;
+  o.height = 30;
+  o.spp = 3;
+  o.seed = 5;
+  o.light_radius = 0.05f * length(b.scene.bounds.extent());
+  for (RayType t : {RayType::Primary, RayType::Shadow, RayType::Diffuse}) {
+    SCOPED_TRACE(ray_type_name(t));
+    const RayBatch whole = make_rays(t, b.scene, b.bvh, v, o);
+    const RayGenerator gen(t, b.scene, b.bvh, v, o);
+    ASSERT_EQ(gen.primary_count(), 40u * 30u * 3u);
+    if (t != RayType::Primary) {
+      // Misses shift every later ray's place: the case a range must get right.
+      ASSERT_GT(whole.not_generated, 0u) << "the default scene's camera sees no background";
+    }
+    for (unsigned threads : {1u, 3u}) {
+      const RayGenerator::Count c = gen.count(threads);
+      EXPECT_EQ(c.rays, whole.rays.size());
+      EXPECT_EQ(c.not_generated, whole.not_generated);
+    }
+    for (uint64_t cut : {uint64_t(1), uint64_t(7), uint64_t(1000), gen.primary_count()}) {
+      SCOPED_TRACE(cut);
+      RayBatch parts = gen.empty_batch();
+      for (uint64_t i = 0; i < gen.primary_count(); i += cut)
+        gen.append(i, std::min(gen.primary_count(), i + cut), parts);
+      EXPECT_EQ(parts.type, whole.type);
+      EXPECT_EQ(parts.not_generated, whole.not_generated);
+      ASSERT_EQ(parts.rays.size(), whole.rays.size());
+      EXPECT_EQ(0, std::memcmp(parts.rays.data(), whole.rays.data(), whole.rays.size() * sizeof(Ray)));
+      EXPECT_EQ(parts.pixel, whole.pixel);
+      EXPECT_EQ(parts.origin_prim, whole.origin_prim);
+      ASSERT_EQ(parts.resume.size(), whole.resume.size());
+      for (std::size_t i = 0; i < whole.resume.size(); ++i) {
+        const ResumePoint &x = parts.resume[i], &y = whole.resume[i];
+        ASSERT_TRUE(x.node == y.node && x.key == y.key && x.trail == y.trail && x.next_tri == y.next_tri &&
+                    x.valid == y.valid)
+            << "resume point of ray " << i;
+      }
+    }
+  }
+}
+
 TEST(Resume, PauseAndResumeWithTheSameRayFindsEveryHit) {
   // An any-hit ray paused at each hit and resumed with the old trail (same
   // origin and direction: transparency) must enumerate exactly the triangles

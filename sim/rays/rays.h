@@ -47,6 +47,48 @@ struct RayBatch {
 /// Primary rays, spp per pixel (pixel centre for spp 1, else seeded jitter).
 RayBatch primary_rays(const Scene& scene, const RayOptions& opt);
 
+/// Makes a batch's rays a range of primary rays at a time, so that a batch of
+/// any length can be traced in bounded memory. Primary ray i is sample
+/// i % spp of pixel i / spp (pixels in rows, top row first); a secondary ray
+/// made from primary i is seeded by i alone. Contract: the rays appended for
+/// primaries [0, a), [a, b), ... [z, primary_count()), whatever the cuts,
+/// are the rays of make_rays with the same arguments, bit for bit and in the
+/// same order, and their not_generated counts add up to its count. Holds
+/// references to `bvh` and `view`, which must outlive it; const members may
+/// be called from several threads at once.
+class RayGenerator {
+ public:
+  /// Checks the image size as primary_rays does (UserError).
+  RayGenerator(RayType type, const Scene& scene, const Bvh& bvh, const SceneView& view, const RayOptions& opt);
+  RayType type() const { return type_; }
+  /// width * height * spp.
+  uint64_t primary_count() const { return primaries_; }
+  /// A batch of this type, image, seed, camera and light, with no rays.
+  RayBatch empty_batch() const;
+  /// Appends the rays made from primaries [begin, end) to `out` (rays,
+  /// pixel and, for secondary rays, resume and origin_prim) and adds the
+  /// secondary rays not made to out.not_generated. For secondary rays this
+  /// traces each primary ray (closest hit).
+  void append(uint64_t begin, uint64_t end, RayBatch& out) const;
+  struct Count {
+    uint64_t rays = 0;           ///< rays of the whole batch
+    uint64_t not_generated = 0;  ///< secondary rays not made (their primary ray missed)
+  };
+  /// The counts of the whole batch, its rays made and dropped: for
+  /// secondary rays one pass over every primary ray, on `threads` threads
+  /// (0: all cores). A trace's header needs them before its first ray.
+  Count count(unsigned threads) const;
+
+ private:
+  RayType type_;
+  const Bvh* bvh_;
+  const SceneView* view_;
+  RayOptions opt_;
+  Camera camera_;
+  Vec3 light_;
+  uint64_t primaries_;
+};
+
 /// Traces `primary` (closest hit, any method: results agree) and makes one
 /// secondary ray of `type` per primary hit.
 RayBatch secondary_rays(RayType type, const Bvh& bvh, const SceneView& view, const RayBatch& primary,
