@@ -41,13 +41,47 @@ void require_cuda() {
 #endif
 }
 
-CaptureResult capture(const std::string& device, const SceneView& view, const RayBatch& batch,
-                      const TraceHeader& header, const std::string& path, const CaptureOptions& opt) {
+/// The GPU capture of the batch made whole: the kernels read every ray of it
+/// from device memory (cuda/cuda_capture.h).
+CaptureResult capture_whole_batch(const std::string& device, const Prepared& p, const SceneView& view, RayType type,
+                                  const RayOptions& rays, const std::string& scene, const MethodConfig& cfg,
+                                  const std::string& path, const CaptureOptions& opt) {
+  TS_ASSERT(device == "cuda", "the host capture makes its rays block by block");
+  const auto t_rays = std::chrono::steady_clock::now();
+  const RayBatch batch = make_rays(type, p.scene, p.bvh, view, rays);
+  progress_line(fmt::format("{} {} rays ({} not generated: primary miss) in {:.2f} s", batch.rays.size(),
+                            ray_type_name(type), batch.not_generated,
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - t_rays).count()));
+  TraceHeader header = make_trace_header(scene, p.bvh, p.hash ? &*p.hash : nullptr, cfg, batch);
+  header.trailsim_version = TRAILSIM_VERSION;
 #ifdef TRAILSIM_HAVE_CUDA
-  if (device == "cuda") return capture_cuda(view, batch, header, path, opt, 0);
+  return capture_cuda(view, batch, header, path, opt, 0);
+#else
+  (void)path;
+  (void)opt;
+  TS_PANIC("require_cuda refuses --device cuda without CUDA");
 #endif
-  TS_ASSERT(device == "cpu", "require_cuda refuses --device cuda without CUDA");
-  return capture_host(view, batch, header, path, opt);
+}
+
+/// The host capture: rays made block by block on the workers, after one
+/// pass that counts them for the header (secondary rays: every primary ray
+/// traced once more), so memory does not grow with the batch.
+CaptureResult capture_streamed(const Prepared& p, const SceneView& view, RayType type, const RayOptions& rays,
+                               const std::string& scene, const MethodConfig& cfg, const std::string& path,
+                               const CaptureOptions& opt) {
+  const RayGenerator gen(type, p.scene, p.bvh, view, rays);
+  const auto t_count = std::chrono::steady_clock::now();
+  const RayGenerator::Count count = gen.count(opt.threads);
+  progress_line(fmt::format("{} {} rays ({} not generated: primary miss){}", count.rays, ray_type_name(type),
+                            count.not_generated,
+                            type == RayType::Primary
+                                ? std::string()
+                                : fmt::format(", counted in {:.2f} s",
+                                              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_count)
+                                                  .count())));
+  TraceHeader header = make_trace_header(scene, p.bvh, p.hash ? &*p.hash : nullptr, cfg, gen, count);
+  header.trailsim_version = TRAILSIM_VERSION;
+  return capture_host(view, gen, header, path, opt);
 }
 
 std::string mb(uint64_t bytes) { return fmt::format("{:.2f} MB", double(bytes) / 1e6); }
@@ -118,14 +152,6 @@ void register_capture(CLI::App& app) {
       throw UserError(fmt::format("method {} cannot run on this tree: {}{}", cfg.name(), refusal,
                                   p.hash_error.empty() || cfg.method != Method::Hash ? "" : " (" + p.hash_error + ")"));
     const SceneView view = p.view();
-    const auto t_rays = std::chrono::steady_clock::now();
-    const RayBatch batch = make_rays(type, p.scene, p.bvh, view, a->rays.opt);
-    progress_line(fmt::format("{} {} rays ({} not generated: primary miss) in {:.2f} s", batch.rays.size(),
-                              ray_type_name(type), batch.not_generated,
-                              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_rays).count()));
-
-    TraceHeader header = make_trace_header(a->build.scene, p.bvh, p.hash ? &*p.hash : nullptr, cfg, batch);
-    header.trailsim_version = TRAILSIM_VERSION;
     CaptureOptions opt;
     opt.config = cfg;
     opt.chunk_rays = a->chunk_rays;
@@ -135,7 +161,9 @@ void register_capture(CLI::App& app) {
     opt.progress = [](uint64_t done, uint64_t total) {
       progress_line(fmt::format("capture: {} / {} rays ({:.0f}%)", done, total, 100.0 * double(done) / double(total)));
     };
-    const CaptureResult r = capture(a->device, view, batch, header, a->out, opt);
+    const CaptureResult r =
+        a->device == "cpu" ? capture_streamed(p, view, type, a->rays.opt, a->build.scene, cfg, a->out, opt)
+                           : capture_whole_batch(a->device, p, view, type, a->rays.opt, a->build.scene, cfg, a->out, opt);
     const double per_ray = r.rays ? double(r.file_bytes) / double(r.rays) : 0.0;
     const double ev_ray = r.rays ? double(r.events) / double(r.rays) : 0.0;
     if (a->json) {

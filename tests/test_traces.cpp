@@ -861,6 +861,62 @@ TEST_F(Traces, HostCaptureGrowsItsBufferAndRefusesRaysOverTheLimit) {
   EXPECT_EQ(listing(), std::vector<std::string>{"ok.trace"});
 }
 
+// The capture that makes its rays block by block writes the file the capture
+// of the batch made whole writes, byte for byte, for any block size and
+// number of threads; secondary rays where some primaries miss, so that every
+// later ray's place depends on the misses before it.
+TEST_F(Traces, StreamedCaptureEqualsTheCaptureOfTheBatchMadeWhole) {
+  const SmallWorld& w = world();
+  const SceneView view = w.view();
+  RayOptions ro;
+  ro.width = 40;
+  ro.height = 30;
+  ro.spp = 2;
+  ro.seed = 3;
+  ro.light_radius = 0.3f;
+  const MethodConfig cfg{Method::Hash, kBlockUncle | kBlockGrandUncle | kBlockPostponed | kBlockResume};
+  for (RayType type : {RayType::Primary, RayType::Shadow, RayType::Diffuse}) {
+    SCOPED_TRACE(ray_type_name(type));
+    const RayBatch batch = make_rays(type, w.scene, w.bvh, view, ro);
+    if (type != RayType::Primary) ASSERT_GT(batch.not_generated, 0u) << "no primary ray misses the cloud";
+    const TraceHeader whole_header = make_trace_header("test-cloud", w.bvh, &w.hash, cfg, batch);
+    CaptureOptions opt;
+    opt.config = cfg;
+    opt.chunk_rays = 100;
+    opt.threads = 2;
+    const std::string whole_path = file(fmt::format("whole_{}.trace", ray_type_name(type)));
+    const CaptureResult whole = capture_host(view, batch, whole_header, whole_path, opt);
+    const std::string whole_bytes = read_bytes(whole_path);
+
+    const RayGenerator gen(type, w.scene, w.bvh, view, ro);
+    const TraceHeader h = make_trace_header("test-cloud", w.bvh, &w.hash, cfg, gen, gen.count(2));
+    EXPECT_EQ(h.to_json(), whole_header.to_json());
+    for (uint32_t block : {1u, 7u, 300u, 1024u, 100000u})
+      for (unsigned threads : {1u, 2u, 3u}) {
+        SCOPED_TRACE(fmt::format("block {} threads {}", block, threads));
+        opt.block_rays = block;
+        opt.threads = threads;
+        const std::string p = file("streamed.trace");
+        const CaptureResult r = capture_host(view, gen, h, p, opt);
+        EXPECT_EQ(r.rays, whole.rays);
+        EXPECT_EQ(r.events, whole.events);
+        EXPECT_EQ(r.max_events_per_ray, whole.max_events_per_ray);
+        EXPECT_TRUE(read_bytes(p) == whole_bytes) << "the streamed trace differs from the whole batch's";
+        fs::remove(p);
+      }
+    // A ray over the event limit is named by its place in the batch, as the
+    // capture of the whole batch names it, and nothing is left behind.
+    opt.max_events_per_ray = 12;
+    opt.block_rays = 7;
+    const std::string e_whole = error_of([&] { capture_host(view, batch, whole_header, file("fail.trace"), opt); });
+    const std::string e_streamed = error_of([&] { capture_host(view, gen, h, file("fail.trace"), opt); });
+    EXPECT_THAT(e_whole, HasSubstr("more than --max-events-per-ray 12"));
+    EXPECT_EQ(e_streamed, e_whole);
+    EXPECT_FALSE(fs::exists(file("fail.trace")));
+    fs::remove(whole_path);
+  }
+}
+
 // ------------------------------------------------------------------ the CLI
 
 struct CliRun {

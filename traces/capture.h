@@ -1,9 +1,10 @@
 #pragma once
 // Host capture: every ray of a batch through the traversal core with
 // RecordingHooks, written as a trace (FORMAT.md). Traversal runs on worker
-// threads in blocks of rays; blocks are written in ray order and chunks are
-// compressed independently, so the file does not depend on the number of
-// threads. `trailsim capture` and bench_traces call this; the CUDA capture
+// threads in blocks of rays (made on the worker, from a RayGenerator, or
+// taken from a batch made whole); blocks are written in ray order and chunks
+// are compressed independently, so the file depends neither on the number of
+// threads nor on the block size. `trailsim capture` and bench_traces call this; the CUDA capture
 // fills the same header (make_trace_header) and the same writer.
 #include <cstdint>
 #include <functional>
@@ -26,6 +27,9 @@ uint64_t hash_fingerprint(const PerfectHash& hash);
 /// user gave it.
 TraceHeader make_trace_header(const std::string& scene, const Bvh& bvh, const PerfectHash* hash,
                               const MethodConfig& cfg, const RayBatch& batch);
+/// The same for the batch `gen` makes, whose counts are `count` (gen.count()).
+TraceHeader make_trace_header(const std::string& scene, const Bvh& bvh, const PerfectHash* hash,
+                              const MethodConfig& cfg, const RayGenerator& gen, const RayGenerator::Count& count);
 
 struct CaptureOptions {
   MethodConfig config;
@@ -33,6 +37,11 @@ struct CaptureOptions {
   uint32_t max_events_per_ray = 1u << 22;   ///< a ray needing more is refused (UserError)
   uint32_t initial_events_per_ray = 4096;   ///< first size of each thread's event buffer (grown on overflow)
   unsigned threads = 0;                     ///< traversal and compression threads; 0: all cores
+  /// Rays of a batch (or primary rays of a generator, whose secondary rays
+  /// are made with them) that a worker traces at a time. Up to
+  /// max(4, 2 threads) blocks are in flight, so memory does not grow with the
+  /// batch; the file is the same byte for byte whatever the size.
+  uint32_t block_rays = 1024;
   int zstd_level = 3;
   /// Called on the calling thread about every `progress_every_s` seconds with
   /// rays done and total; may be empty.
@@ -52,6 +61,14 @@ struct CaptureResult {
 /// left under `path` when it fails). Throws UserError on a ray with more than
 /// max_events_per_ray events and on write failures.
 CaptureResult capture_host(const SceneView& view, const RayBatch& batch, const TraceHeader& header,
+                           const std::string& path, const CaptureOptions& opt);
+
+/// Captures the batch `gen` makes, its rays made block by block on the
+/// workers (opt.block_rays primaries a block), so memory stays bounded for a
+/// batch of any length. The file is byte for byte the one capture_host writes
+/// for make_rays' batch with the same arguments. `header` must come from
+/// make_trace_header(..., gen, gen.count(...)).
+CaptureResult capture_host(const SceneView& view, const RayGenerator& gen, const TraceHeader& header,
                            const std::string& path, const CaptureOptions& opt);
 
 }  // namespace ts

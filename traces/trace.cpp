@@ -14,7 +14,10 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
-#include <future>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <limits>
 #include <memory>
 
@@ -286,9 +289,70 @@ struct TraceWriter::Impl {
   uint64_t chunk_first = 0;
   std::vector<RayRecord> rays;
   std::vector<Event> events;
-  // Chunks being compressed (in order) and the ones written.
-  std::deque<std::future<PendingChunk>> jobs;
-  std::vector<TraceChunkInfo> index;
+  std::vector<TraceChunkInfo> index;  // of the chunks written
+
+  // Chunks being compressed, in file order, by `threads` compressor threads
+  // that live as long as the writer. (A thread per chunk, as std::async
+  // gave, hands each chunk's buffers to another thread's malloc arena: a
+  // 2-thread capture of conference grew from 125 to 139 MB between 786k and
+  // 3.1M rays, while a 1-thread one stayed at 104-105 MB.) A written chunk's
+  // buffers are kept for the next chunk to fill.
+  struct Job {
+    uint64_t first = 0;
+    std::vector<RayRecord> rays;
+    std::vector<Event> events;
+    PendingChunk out;
+    std::exception_ptr error;
+    bool done = false;
+  };
+  std::deque<std::unique_ptr<Job>> jobs;  // in file order, done or not
+  std::deque<Job*> todo;                  // not started yet
+  std::vector<std::unique_ptr<Job>> spare;  // written: their buffers are reused
+  std::vector<std::thread> pool;
+  std::mutex mu;
+  std::condition_variable cv_todo, cv_done;
+  bool closing = false;
+
+  void compressor() {
+    for (;;) {
+      Job* j;
+      {
+        std::unique_lock lk(mu);
+        cv_todo.wait(lk, [&] { return closing || !todo.empty(); });
+        if (closing) return;
+        j = todo.front();
+        todo.pop_front();
+      }
+      PendingChunk c;
+      std::exception_ptr err;
+      try {
+        c = compress_chunk(j->first, j->rays, j->events, level, header.width);
+      } catch (...) {
+        err = std::current_exception();
+      }
+      {
+        std::lock_guard lk(mu);
+        j->out = std::move(c);
+        j->error = err;
+        j->done = true;
+      }
+      cv_done.notify_all();
+    }
+  }
+
+  /// Stops the compressor threads; jobs not started stay in `jobs` undone
+  /// (only after drain(0), or when the writer is abandoned).
+  void stop_pool() {
+    {
+      std::lock_guard lk(mu);
+      closing = true;
+    }
+    cv_todo.notify_all();
+    for (std::thread& t : pool) t.join();
+    pool.clear();
+    todo.clear();
+    closing = false;
+  }
 
   void write(const void* data, std::size_t n) {
     if (n && std::fwrite(data, 1, n, f) != n)
@@ -315,9 +379,16 @@ struct TraceWriter::Impl {
 
   void drain(std::size_t keep) {
     while (jobs.size() > keep) {
-      PendingChunk c = jobs.front().get();
+      Job& j = *jobs.front();
+      {
+        std::unique_lock lk(mu);
+        cv_done.wait(lk, [&] { return j.done; });
+      }
+      if (j.error) std::rethrow_exception(j.error);
+      write_chunk(std::move(j.out));
+      j.out = PendingChunk{};
+      spare.push_back(std::move(jobs.front()));
       jobs.pop_front();
-      write_chunk(std::move(c));
     }
   }
 
@@ -332,11 +403,27 @@ struct TraceWriter::Impl {
       write_chunk(compress_chunk(chunk_first, rays, events, level, header.width));
     } else {
       drain(threads - 1);
-      jobs.push_back(std::async(std::launch::async,
-                                [first = chunk_first, r = std::move(rays), e = std::move(events), lv = level,
-                                 w = header.width]() {
-                                  return compress_chunk(first, r, e, lv, w);
-                                }));
+      std::unique_ptr<Job> j;
+      if (spare.empty()) {
+        j = std::make_unique<Job>();
+      } else {
+        j = std::move(spare.back());
+        spare.pop_back();
+      }
+      j->first = chunk_first;
+      j->done = false;
+      j->error = nullptr;
+      // The job takes the filled buffers; the chunk after fills the job's
+      // old ones (cleared, their capacity kept).
+      std::swap(j->rays, rays);
+      std::swap(j->events, events);
+      Job* raw_job = j.get();
+      {
+        std::lock_guard lk(mu);
+        jobs.push_back(std::move(j));
+        todo.push_back(raw_job);
+      }
+      cv_todo.notify_one();
     }
     chunk_first += count;
     rays.clear();
@@ -383,13 +470,19 @@ TraceWriter::TraceWriter(const std::string& path, const TraceHeader& header, uin
 TraceWriter::~TraceWriter() {
   if (!impl_) return;
   Impl& m = *impl_;
-  for (auto& j : m.jobs)
-    if (j.valid()) j.wait();
+  m.stop_pool();  // jobs running finish, the others are dropped
   if (m.f) std::fclose(m.f);
   if (!m.finished) std::remove(m.tmp.c_str());
 }
 
-void TraceWriter::set_threads(unsigned threads) { impl_->threads = std::max(1u, threads); }
+void TraceWriter::set_threads(unsigned threads) {
+  Impl& m = *impl_;
+  m.drain(0);
+  m.stop_pool();
+  m.threads = std::max(1u, threads);
+  if (m.threads > 1)
+    for (unsigned t = 0; t < m.threads; ++t) m.pool.emplace_back([&m] { m.compressor(); });
+}
 
 void TraceWriter::add_ray(const RayRecord& rec, std::span<const Event> events) {
   Impl& m = *impl_;
