@@ -46,15 +46,17 @@ void register_check(CLI::App& app) {
     }
     Prepared p = prepare(a->build, true);
     const SceneView view = p.view();
-    const RayBatch batch = make_rays(type, p.scene, p.bvh, view, a->rays.opt);
-    progress_line(fmt::format("{} {} rays ({} not generated: primary miss)", batch.rays.size(), ray_type_name(type),
-                              batch.not_generated));
+    // Rays made a window at a time, each window traced by Embree and every
+    // config: memory does not grow with the batch.
+    const RayGenerator gen(type, p.scene, p.bvh, view, a->rays.opt);
     EmbreeReference ref(p.scene);
-    const std::vector<RefHit> expect = ref.trace(batch, a->threads);
+    const StreamedCheck checked = run_check_streamed(p.scene, p.bvh, view, gen, ref, configs, a->threads);
+    progress_line(fmt::format("{} {} rays ({} not generated: primary miss)", checked.rays, ray_type_name(type),
+                              checked.not_generated));
     uint64_t total_mismatch = 0;
     nlohmann::json results = nlohmann::json::array();
-    for (const MethodConfig& cfg : configs) {
-      const CheckResult r = run_check(p.scene, p.bvh, view, batch, expect, cfg, a->threads);
+    for (const CheckResult& r : checked.results) {
+      const MethodConfig& cfg = r.config;
       total_mismatch += r.mismatches;
       results.push_back(r.to_json());
       if (!a->json) {
@@ -72,8 +74,8 @@ void register_check(CLI::App& app) {
       j["scene"] = describe(p)["scene"];
       j["bvh"] = describe(p)["bvh"];
       j["ray_type"] = ray_type_name(type);
-      j["rays"] = batch.rays.size();
-      j["not_generated"] = batch.not_generated;
+      j["rays"] = checked.rays;
+      j["not_generated"] = checked.not_generated;
       j["mismatches"] = total_mismatch;
       j["tolerance"] = kCheckTolerance;
       if (results.size() == 1) {

@@ -878,7 +878,9 @@ TEST_F(Traces, StreamedCaptureEqualsTheCaptureOfTheBatchMadeWhole) {
   for (RayType type : {RayType::Primary, RayType::Shadow, RayType::Diffuse}) {
     SCOPED_TRACE(ray_type_name(type));
     const RayBatch batch = make_rays(type, w.scene, w.bvh, view, ro);
-    if (type != RayType::Primary) ASSERT_GT(batch.not_generated, 0u) << "no primary ray misses the cloud";
+    if (type != RayType::Primary) {
+      ASSERT_GT(batch.not_generated, 0u) << "no primary ray misses the cloud";
+    }
     const TraceHeader whole_header = make_trace_header("test-cloud", w.bvh, &w.hash, cfg, batch);
     CaptureOptions opt;
     opt.config = cfg;

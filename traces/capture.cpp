@@ -151,6 +151,9 @@ CaptureResult capture_blocks(std::size_t blocks, const TraceHeader& header, cons
   const uint64_t n = header.ray_count;
   const std::size_t window = std::max<std::size_t>(4, 2 * std::size_t(threads));  // blocks in flight
   std::vector<RayBlock> ring(window);
+  // Written blocks, their buffers kept for the next blocks to fill: a fresh
+  // block per block leaves malloc's arenas holding more and more of them.
+  std::vector<RayBlock> spare;
   std::mutex mu;
   std::condition_variable cv_ready, cv_space;
   std::size_t next = 0, consumed = 0;
@@ -161,13 +164,23 @@ CaptureResult capture_blocks(std::size_t blocks, const TraceHeader& header, cons
     scratch.events.resize(std::max<uint32_t>(1, opt.initial_events_per_ray));
     for (;;) {
       std::size_t b;
+      RayBlock local;
       {
         std::unique_lock lk(mu);
         cv_space.wait(lk, [&] { return stop || next >= blocks || next < consumed + window; });
         if (stop || next >= blocks) return;
         b = next++;
+        if (!spare.empty()) {
+          local = std::move(spare.back());
+          spare.pop_back();
+        }
       }
-      RayBlock local;
+      local.recs.clear();
+      local.events.clear();
+      local.max_events = local.not_generated = 0;
+      local.too_many_events = false;
+      local.failed_ray = 0;
+      local.failed_events = 0;
       fill(b, scratch, local);
       local.ready = true;
       {
@@ -216,6 +229,11 @@ CaptureResult capture_blocks(std::size_t blocks, const TraceHeader& header, cons
       not_generated += blk.not_generated;
       res.events += blk.events.size();
       res.max_events_per_ray = std::max(res.max_events_per_ray, blk.max_events);
+      blk.ready = false;
+      {
+        std::lock_guard lk(mu);
+        spare.push_back(std::move(blk));
+      }
       if (opt.progress && std::chrono::duration<double>(clock::now() - last).count() >= opt.progress_every_s) {
         last = clock::now();
         opt.progress(std::min(n, written), n);

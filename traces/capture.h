@@ -41,7 +41,7 @@ struct CaptureOptions {
   /// are made with them) that a worker traces at a time. Up to
   /// max(4, 2 threads) blocks are in flight, so memory does not grow with the
   /// batch; the file is the same byte for byte whatever the size.
-  uint32_t block_rays = 1024;
+  uint32_t block_rays = 256;
   int zstd_level = 3;
   /// Called on the calling thread about every `progress_every_s` seconds with
   /// rays done and total; may be empty.

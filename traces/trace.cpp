@@ -235,15 +235,15 @@ void chunk_pixel_stats(std::span<const RayRecord> rays, uint32_t width, TraceChu
 namespace {
 
 /// The uncompressed payload of a chunk: RayRecord[rays] then Event[events],
-/// as they lie in memory. (Measured on conference, diffuse: zstd finds the
-/// events that neighbouring rays repeat better in this layout than in one
-/// split by field, 70 against 95 bytes per ray.)
-std::string encode_chunk_payload(const std::vector<RayRecord>& rays, const std::vector<Event>& events) {
-  std::string s;
+/// as they lie in memory, into `s` (its capacity reused). (Measured on
+/// conference, diffuse: zstd finds the events that neighbouring rays repeat
+/// better in this layout than in one split by field, 70 against 95 bytes per
+/// ray.)
+void encode_chunk_payload(const std::vector<RayRecord>& rays, const std::vector<Event>& events, std::string& s) {
+  s.clear();
   s.reserve(rays.size() * sizeof(RayRecord) + events.size() * sizeof(Event));
   s.append(reinterpret_cast<const char*>(rays.data()), rays.size() * sizeof(RayRecord));
   s.append(reinterpret_cast<const char*>(events.data()), events.size() * sizeof(Event));
-  return s;
 }
 
 struct PendingChunk {
@@ -252,25 +252,52 @@ struct PendingChunk {
   uint32_t crc = 0;
 };
 
-/// Encodes and compresses one chunk (pure: the same input gives the same bytes).
-PendingChunk compress_chunk(uint64_t first_ray, const std::vector<RayRecord>& rays, const std::vector<Event>& events,
-                            int level, uint32_t width) {
-  PendingChunk c;
-  chunk_pixel_stats(rays, width, c.info);
-  c.info.first_ray = first_ray;
-  c.info.ray_count = static_cast<uint32_t>(rays.size());
-  c.info.event_count = events.size();
-  const std::string raw = encode_chunk_payload(rays, events);
-  c.info.raw_bytes = raw.size();
+struct FreeCCtx {
+  void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
+};
+
+/// What compress_payload keeps from chunk to chunk, so that a long capture
+/// does not allocate a chunk's worth per chunk: the output buffer and the
+/// context (ZSTD_compress makes one, a few MB of tables, per call; with the
+/// same level ZSTD_compressCCtx writes the same frame).
+struct CompressScratch {
+  std::unique_ptr<char[]> out;
+  std::size_t out_size = 0;
+  std::unique_ptr<ZSTD_CCtx, FreeCCtx> cctx;
+};
+
+/// The index entry of a chunk as far as its rays give it (not its place in
+/// the file, nor its compressed size), and its payload into `payload` (its
+/// capacity reused).
+void encode_chunk(uint64_t first_ray, const std::vector<RayRecord>& rays, const std::vector<Event>& events,
+                  uint32_t width, TraceChunkInfo& info, std::string& payload) {
+  info = TraceChunkInfo{};
+  chunk_pixel_stats(rays, width, info);
+  info.first_ray = first_ray;
+  info.ray_count = static_cast<uint32_t>(rays.size());
+  info.event_count = events.size();
+  encode_chunk_payload(rays, events, payload);
+  info.raw_bytes = payload.size();
+}
+
+/// Compresses a chunk's payload into c.compressed (its capacity reused) and
+/// fills the rest of c. Pure: the same payload gives the same bytes.
+void compress_payload(const std::string& raw, int level, CompressScratch& scratch, PendingChunk& c) {
   // Uninitialised: the bound is about the raw size, the frame far smaller.
   const std::size_t bound = ZSTD_compressBound(raw.size());
-  const std::unique_ptr<char[]> out(new char[bound]);
-  const std::size_t n = ZSTD_compress(out.get(), bound, raw.data(), raw.size(), level);
+  if (scratch.out_size < bound) {
+    scratch.out.reset(new char[bound]);
+    scratch.out_size = bound;
+  }
+  if (!scratch.cctx) {
+    scratch.cctx.reset(ZSTD_createCCtx());
+    if (!scratch.cctx) throw std::bad_alloc();
+  }
+  const std::size_t n = ZSTD_compressCCtx(scratch.cctx.get(), scratch.out.get(), bound, raw.data(), raw.size(), level);
   if (ZSTD_isError(n)) TS_PANIC(fmt::format("ZSTD_compress failed: {}", ZSTD_getErrorName(n)));
-  c.compressed.assign(out.get(), n);
+  c.compressed.assign(scratch.out.get(), n);
   c.info.compressed_bytes = n;
   c.crc = crc_of(c.compressed.data(), n);
-  return c;
 }
 
 }  // namespace
@@ -290,17 +317,19 @@ struct TraceWriter::Impl {
   std::vector<RayRecord> rays;
   std::vector<Event> events;
   std::vector<TraceChunkInfo> index;  // of the chunks written
+  // Compression on the calling thread (threads <= 1).
+  CompressScratch scratch;
+  std::string payload;
+  PendingChunk pending;
 
   // Chunks being compressed, in file order, by `threads` compressor threads
-  // that live as long as the writer. (A thread per chunk, as std::async
-  // gave, hands each chunk's buffers to another thread's malloc arena: a
-  // 2-thread capture of conference grew from 125 to 139 MB between 786k and
-  // 3.1M rays, while a 1-thread one stayed at 104-105 MB.) A written chunk's
-  // buffers are kept for the next chunk to fill.
+  // that live as long as the writer, each with its own CompressScratch; a
+  // written chunk's job (payload and frame buffers) is kept for a later
+  // chunk. So a capture of any length allocates no chunk buffers once its
+  // largest chunk has been seen (a thread per chunk, as std::async gave,
+  // could keep nothing from one chunk to the next).
   struct Job {
-    uint64_t first = 0;
-    std::vector<RayRecord> rays;
-    std::vector<Event> events;
+    std::string payload;
     PendingChunk out;
     std::exception_ptr error;
     bool done = false;
@@ -314,6 +343,7 @@ struct TraceWriter::Impl {
   bool closing = false;
 
   void compressor() {
+    CompressScratch own;
     for (;;) {
       Job* j;
       {
@@ -323,16 +353,14 @@ struct TraceWriter::Impl {
         j = todo.front();
         todo.pop_front();
       }
-      PendingChunk c;
       std::exception_ptr err;
       try {
-        c = compress_chunk(j->first, j->rays, j->events, level, header.width);
+        compress_payload(j->payload, level, own, j->out);
       } catch (...) {
         err = std::current_exception();
       }
       {
         std::lock_guard lk(mu);
-        j->out = std::move(c);
         j->error = err;
         j->done = true;
       }
@@ -361,7 +389,7 @@ struct TraceWriter::Impl {
   }
   void write(const std::string& s) { write(s.data(), s.size()); }
 
-  void write_chunk(PendingChunk&& c) {
+  void write_chunk(PendingChunk& c) {
     c.info.file_offset = offset;
     std::string h;
     h.append(kChunkMagic, 4);
@@ -385,8 +413,7 @@ struct TraceWriter::Impl {
         cv_done.wait(lk, [&] { return j.done; });
       }
       if (j.error) std::rethrow_exception(j.error);
-      write_chunk(std::move(j.out));
-      j.out = PendingChunk{};
+      write_chunk(j.out);
       spare.push_back(std::move(jobs.front()));
       jobs.pop_front();
     }
@@ -400,7 +427,9 @@ struct TraceWriter::Impl {
                                   chunk_first, events.size(), kMaxChunkRawBytes));
     const uint64_t count = rays.size();
     if (threads <= 1) {
-      write_chunk(compress_chunk(chunk_first, rays, events, level, header.width));
+      encode_chunk(chunk_first, rays, events, header.width, pending.info, payload);
+      compress_payload(payload, level, scratch, pending);
+      write_chunk(pending);
     } else {
       drain(threads - 1);
       std::unique_ptr<Job> j;
@@ -410,13 +439,9 @@ struct TraceWriter::Impl {
         j = std::move(spare.back());
         spare.pop_back();
       }
-      j->first = chunk_first;
       j->done = false;
       j->error = nullptr;
-      // The job takes the filled buffers; the chunk after fills the job's
-      // old ones (cleared, their capacity kept).
-      std::swap(j->rays, rays);
-      std::swap(j->events, events);
+      encode_chunk(chunk_first, rays, events, header.width, j->out.info, j->payload);
       Job* raw_job = j.get();
       {
         std::lock_guard lk(mu);

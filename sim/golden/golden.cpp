@@ -229,13 +229,13 @@ bool hits_in_double(const Scene& scene, uint32_t prim, const Ray& r, double* t_o
 
 }  // namespace
 
-CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayBatch& batch,
-                      const std::vector<RefHit>& ref, const MethodConfig& cfg, unsigned threads) {
-  CheckResult res;
-  res.config = cfg;
-  res.refused = method_refusal(cfg.method, bvh.depth, view.hash.t != nullptr);
-  if (!res.refused.empty()) return res;
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+namespace {
+
+/// Checks every ray of `batch` (rays first_ray, first_ray + 1, ... of the
+/// whole batch, as the examples name them) and adds the counts, the first
+/// examples not yet held, the rays and the seconds to `res`.
+void check_range(const Scene& scene, const SceneView& view, const RayBatch& batch, const std::vector<RefHit>& ref,
+                 const MethodConfig& cfg, unsigned threads, uint64_t first_ray, CheckResult& res) {
   struct Part {
     CountingHooks hooks;
     uint64_t mismatches = 0, reference_misses = 0, ties = 0;
@@ -275,7 +275,7 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
             if (part.tie_examples.size() < 5)
               part.tie_examples.push_back(fmt::format(
                   "ray {}: prim {} (t {}) and Embree's prim {} (t {}): in double both are hit, at t {:.9g} and {:.9g}",
-                  i, h.prim, h.t, rf.prim, rf.t, t_ours, t_embree));
+                  first_ray + i, h.prim, h.t, rf.prim, rf.t, t_ours, t_embree));
           } else {
             why = fmt::format("prim {} but Embree prim {} (t {})", h.prim, rf.prim, rf.t);
           }
@@ -303,18 +303,18 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
         if (part.reference_examples.size() < 5)
           part.reference_examples.push_back(
               ours_in_double && embree_not_hit
-                  ? fmt::format("ray {}: {} (in double the ray misses Embree's triangle and hits ours at t {:.9g})", i,
+                  ? fmt::format("ray {}: {} (in double the ray misses Embree's triangle and hits ours at t {:.9g})", first_ray + i,
                                 why, t_d)
-                  : fmt::format("ray {}: {} (exact arithmetic confirms ours)", i, why));
+                  : fmt::format("ray {}: {} (exact arithmetic confirms ours)", first_ray + i, why));
         why.clear();
       }
       if (!why.empty()) {
         ++part.mismatches;
-        if (part.examples.size() < 5) part.examples.push_back(fmt::format("ray {}: {}", i, why));
+        if (part.examples.size() < 5) part.examples.push_back(fmt::format("ray {}: {}", first_ray + i, why));
       }
     }
   });
-  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (Part& part : parts) {
     res.counts.add(part.hooks.c);
     res.mismatches += part.mismatches;
@@ -327,10 +327,82 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
     for (auto& e : part.examples)
       if (res.examples.size() < 5) res.examples.push_back(e);
   }
-  res.rays = batch.rays.size();
+  res.rays += batch.rays.size();
+}
+
+/// The per-ray state, from the deepest stack the rays used.
+void finish_check(const Bvh& bvh, CheckResult& res) {
   const uint32_t addr = address_bits(bvh.nodes.size(), bvh.leaves.size());
-  res.bits = state_bits(cfg.method, cfg.blocks, bvh.depth, addr, static_cast<uint32_t>(res.counts.max_stack));
+  res.bits = state_bits(res.config.method, res.config.blocks, bvh.depth, addr,
+                        static_cast<uint32_t>(res.counts.max_stack));
+}
+
+}  // namespace
+
+CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayBatch& batch,
+                      const std::vector<RefHit>& ref, const MethodConfig& cfg, unsigned threads) {
+  CheckResult res;
+  res.config = cfg;
+  res.refused = method_refusal(cfg.method, bvh.depth, view.hash.t != nullptr);
+  if (!res.refused.empty()) return res;
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  check_range(scene, view, batch, ref, cfg, threads, 0, res);
+  finish_check(bvh, res);
   return res;
+}
+
+StreamedCheck run_check_streamed(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayGenerator& gen,
+                                 const EmbreeReference& ref, const std::vector<MethodConfig>& cfgs, unsigned threads,
+                                 uint64_t window) {
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  window = std::max<uint64_t>(1, window);
+  StreamedCheck out;
+  out.results.resize(cfgs.size());
+  for (std::size_t c = 0; c < cfgs.size(); ++c) {
+    out.results[c].config = cfgs[c];
+    out.results[c].refused = method_refusal(cfgs[c].method, bvh.depth, view.hash.t != nullptr);
+  }
+  // One batch per thread for making a window's rays, joined in order; they
+  // and the window's batch keep their capacity from window to window.
+  std::vector<RayBatch> parts(threads, gen.empty_batch());
+  RayBatch batch = gen.empty_batch();
+  const uint64_t n = gen.primary_count();
+  for (uint64_t begin = 0; begin < n; begin += window) {
+    const uint64_t end = std::min(n, begin + window);
+    const uint64_t per = (end - begin + threads - 1) / threads;
+    auto make = [&](unsigned t) {
+      RayBatch& part = parts[t];
+      part.rays.clear();
+      part.pixel.clear();
+      part.resume.clear();
+      part.origin_prim.clear();
+      part.not_generated = 0;
+      const uint64_t from = std::min(end, begin + t * per), to = std::min(end, from + per);
+      gen.append(from, to, part);
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(make, t);
+    make(0);
+    for (std::thread& th : pool) th.join();
+    batch.rays.clear();
+    batch.pixel.clear();
+    batch.resume.clear();
+    batch.origin_prim.clear();
+    for (const RayBatch& part : parts) {
+      batch.rays.insert(batch.rays.end(), part.rays.begin(), part.rays.end());
+      batch.pixel.insert(batch.pixel.end(), part.pixel.begin(), part.pixel.end());
+      batch.resume.insert(batch.resume.end(), part.resume.begin(), part.resume.end());
+      batch.origin_prim.insert(batch.origin_prim.end(), part.origin_prim.begin(), part.origin_prim.end());
+      out.not_generated += part.not_generated;
+    }
+    const std::vector<RefHit> expect = ref.trace(batch, threads);
+    for (CheckResult& r : out.results)
+      if (r.refused.empty()) check_range(scene, view, batch, expect, r.config, threads, out.rays, r);
+    out.rays += batch.rays.size();
+  }
+  for (CheckResult& r : out.results)
+    if (r.refused.empty()) finish_check(bvh, r);
+  return out;
 }
 
 }  // namespace ts

@@ -78,6 +78,24 @@ inline constexpr float kCheckTolerance = 1e-4f;
 CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayBatch& batch,
                       const std::vector<RefHit>& ref, const MethodConfig& cfg, unsigned threads);
 
+/// The check of several configs over one generated batch.
+struct StreamedCheck {
+  std::vector<CheckResult> results;  ///< one per config, in the order given
+  uint64_t rays = 0;                 ///< rays made and checked
+  uint64_t not_generated = 0;        ///< secondary rays not made (their primary ray missed)
+};
+
+/// run_check of every config of `cfgs` over the rays `gen` makes, `window`
+/// primary rays at a time: a window's rays are made, traced by `ref` and by
+/// every config on `threads` threads (0: all cores), and only the running
+/// counts and the first examples stay, so memory does not grow with the
+/// batch. Each result equals run_check's over make_rays' batch but for its
+/// seconds (the sum of its windows' tracing, on all threads); examples name a
+/// ray by its place in the whole batch. `ref` must be built on `scene`.
+StreamedCheck run_check_streamed(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayGenerator& gen,
+                                 const EmbreeReference& ref, const std::vector<MethodConfig>& cfgs, unsigned threads,
+                                 uint64_t window = uint64_t(1) << 16);
+
 /// Traverses one ray of a batch with a method, hooks given (resume points
 /// used when the block is on and the batch has them).
 template <class H>
