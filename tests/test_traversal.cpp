@@ -1,5 +1,6 @@
 // The golden traversal model: every method against Embree, same leaves in the
 // same order, and hand-derived lookup counts on a small tree.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -307,6 +308,63 @@ TEST(Rays, DeterministicAndSecondaryCountsAddUp) {
   o.seed = 3;
   const RayBatch d2 = make_rays(RayType::Diffuse, b.scene, b.bvh, v, o);
   EXPECT_NE(0, std::memcmp(d1.rays.data(), d2.rays.data(), std::min(d1.rays.size(), d2.rays.size()) * sizeof(Ray)));
+}
+
+// The check of rays made a window at a time gives what the check of the
+// batch made whole gives, for any window and number of threads: counts,
+// state bits, and the first examples, named by their place in the batch.
+// Embree here traces the scene less every 23rd triangle (moved far away), so
+// the rays that hit those differ, a few in each window, and the examples
+// come from several windows.
+TEST(Check, StreamedEqualsTheCheckOfTheBatchMadeWhole) {
+  const auto& b = test::built("default");
+  const SceneView v = b.view();
+  Scene thinned = b.scene;
+  for (std::size_t t = 0; t < thinned.triangle_count(); t += 23)
+    for (int k = 0; k < 3; ++k) thinned.positions[3 * t + k] = thinned.positions[3 * t + k] + Vec3{1e6f, 1e6f, 1e6f};
+  EmbreeReference ref(thinned);
+  RayOptions o;
+  o.width = 40;
+  o.height = 30;
+  o.spp = 2;
+  o.seed = 9;
+  const std::vector<MethodConfig> cfgs = {{Method::Stack, 0}, {Method::Parent, 0}, {Method::Hash, kAllBlocks}};
+  auto same = [](const CheckResult& x, const CheckResult& y) {
+    EXPECT_EQ(x.refused, y.refused);
+    EXPECT_EQ(x.rays, y.rays);
+    EXPECT_EQ(x.mismatches, y.mismatches);
+    EXPECT_EQ(x.reference_misses, y.reference_misses);
+    EXPECT_EQ(x.equal_t_ties, y.equal_t_ties);
+    EXPECT_EQ(x.examples, y.examples);
+    EXPECT_EQ(x.reference_examples, y.reference_examples);
+    EXPECT_EQ(x.tie_examples, y.tie_examples);
+    EXPECT_EQ(x.counts.to_json(), y.counts.to_json());
+    EXPECT_EQ(x.bits.to_json(), y.bits.to_json());
+  };
+  for (RayType t : {RayType::Primary, RayType::Shadow, RayType::Diffuse}) {
+    SCOPED_TRACE(ray_type_name(t));
+    const RayBatch batch = make_rays(t, b.scene, b.bvh, v, o);
+    const std::vector<RefHit> expect = ref.trace(batch, 2);
+    std::vector<CheckResult> whole;
+    for (const MethodConfig& cfg : cfgs) whole.push_back(run_check(b.scene, b.bvh, v, batch, expect, cfg, 2));
+    // Our hits on triangles Embree lacks count as mismatches or, where ours is
+    // closer and exact arithmetic confirms it, as Embree's misses: either way
+    // more than the five examples kept.
+    ASSERT_GT(whole[0].mismatches + whole[0].reference_misses, 5u) << "the thinned reference must disagree more";
+    const RayGenerator gen(t, b.scene, b.bvh, v, o);
+    for (uint64_t window : {uint64_t(1), uint64_t(7), uint64_t(1000), uint64_t(1) << 20})
+      for (unsigned threads : {1u, 3u}) {
+        SCOPED_TRACE(fmt::format("window {} threads {}", window, threads));
+        const StreamedCheck s = run_check_streamed(b.scene, b.bvh, v, gen, ref, cfgs, threads, window);
+        EXPECT_EQ(s.rays, batch.rays.size());
+        EXPECT_EQ(s.not_generated, batch.not_generated);
+        ASSERT_EQ(s.results.size(), cfgs.size());
+        for (std::size_t c = 0; c < cfgs.size(); ++c) {
+          SCOPED_TRACE(cfgs[c].name());
+          same(s.results[c], whole[c]);
+        }
+      }
+  }
 }
 
 // The batch made range by range, with any cuts, is the batch made whole: the
