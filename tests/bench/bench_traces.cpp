@@ -1,8 +1,9 @@
 // bench_traces: how big host-captured traces are and how fast they are taken.
 // For each scene and each ray type (primary, shadow, diffuse) it captures the
 // hash method with uncle, grand_uncle and postponed to a temporary file, on one
-// core and on all cores, and prints bytes and events per ray, file size and
-// capture rays/s, as a table and as one JSON line per row (prefix "json: ").
+// core and on all cores (rays made block by block, as trailsim capture does),
+// and prints bytes and events per ray, file size and capture rays/s, as a
+// table and as one JSON line per row (prefix "json: ").
 //
 //   bench_traces [SCENE ...] [--width W] [--height H] [--threads N] [--tmp DIR]
 //                [--camera SCENE_NAME=ex,ey,ez,tx,ty,tz,ux,uy,uz,fov] [--auto-camera]
@@ -134,8 +135,12 @@ int main(int argc, char** argv) {
       if (!o.auto_camera && o.cameras.count(name)) ra.camera = o.cameras.at(name);
       finish_ray_options(ra);
       for (RayType type : {RayType::Primary, RayType::Shadow, RayType::Diffuse}) {
-        const RayBatch batch = make_rays(type, p.scene, p.bvh, view, ra.opt);
-        const TraceHeader h = make_trace_header(scene, p.bvh, p.hash ? &*p.hash : nullptr, cfg, batch);
+        // As trailsim capture does: the rays counted for the header, then made
+        // block by block on the capture's workers (their making is timed with
+        // the capture, the count is not).
+        const RayGenerator gen(type, p.scene, p.bvh, view, ra.opt);
+        const TraceHeader h =
+            make_trace_header(scene, p.bvh, p.hash ? &*p.hash : nullptr, cfg, gen, gen.count(o.threads));
         const std::string base = (fs::path(o.tmp) / fmt::format("bench_traces_{}_{}", ::getpid(), ray_type_name(type))).string();
         CaptureOptions opt;
         opt.config = cfg;
@@ -145,9 +150,9 @@ int main(int argc, char** argv) {
         row.camera = ra.camera.empty() ? "auto" : ra.camera;
         row.threads = o.threads;
         opt.threads = 1;
-        const CaptureResult one = capture_host(view, batch, h, base + "_1.trace", opt);
+        const CaptureResult one = capture_host(view, gen, h, base + "_1.trace", opt);
         opt.threads = o.threads;
-        const CaptureResult all = capture_host(view, batch, h, base + "_n.trace", opt);
+        const CaptureResult all = capture_host(view, gen, h, base + "_n.trace", opt);
         {
           const TraceReader r(base + "_1.trace");
           row.raw_bytes = r.raw_bytes();
