@@ -151,8 +151,8 @@ CaptureResult capture_blocks(std::size_t blocks, const TraceHeader& header, cons
   const uint64_t n = header.ray_count;
   const std::size_t window = std::max<std::size_t>(4, 2 * std::size_t(threads));  // blocks in flight
   std::vector<RayBlock> ring(window);
-  // Written blocks, their buffers kept for the next blocks to fill: a fresh
-  // block per block leaves malloc's arenas holding more and more of them.
+  // Written blocks, kept for the next blocks to fill, so that a capture
+  // allocates its block buffers once rather than once per block.
   std::vector<RayBlock> spare;
   std::mutex mu;
   std::condition_variable cv_ready, cv_space;

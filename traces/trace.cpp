@@ -11,15 +11,15 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <condition_variable>
 #include <cstring>
 #include <deque>
-#include <filesystem>
-#include <condition_variable>
 #include <exception>
-#include <mutex>
-#include <thread>
+#include <filesystem>
 #include <limits>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #include "core/error.h"
 
@@ -258,8 +258,9 @@ struct FreeCCtx {
 
 /// What compress_payload keeps from chunk to chunk, so that a long capture
 /// does not allocate a chunk's worth per chunk: the output buffer and the
-/// context (ZSTD_compress makes one, a few MB of tables, per call; with the
-/// same level ZSTD_compressCCtx writes the same frame).
+/// context (ZSTD_compress makes one per call, 1.3 MB at level 3 by
+/// ZSTD_estimateCCtxSize in zstd 1.5.4; with the same level,
+/// ZSTD_compressCCtx writes the same frame).
 struct CompressScratch {
   std::unique_ptr<char[]> out;
   std::size_t out_size = 0;
