@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "rays/views.h"
 
 namespace ts {
 
@@ -113,7 +114,7 @@ void check_image(const RayOptions& opt) {
 }
 
 Camera batch_camera(const Scene& scene, const RayOptions& opt) {
-  return opt.camera ? *opt.camera : (scene.camera ? *scene.camera : auto_camera(scene.bounds));
+  return opt.camera ? *opt.camera : view_camera(scene, opt.view);
 }
 
 Vec3 batch_light(const Scene& scene, const RayOptions& opt) { return opt.light ? *opt.light : auto_light(scene.bounds); }
