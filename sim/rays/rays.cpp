@@ -117,7 +117,9 @@ Camera batch_camera(const Scene& scene, const RayOptions& opt) {
   return opt.camera ? *opt.camera : view_camera(scene, opt.view);
 }
 
-Vec3 batch_light(const Scene& scene, const RayOptions& opt) { return opt.light ? *opt.light : auto_light(scene.bounds); }
+Vec3 batch_light(const Scene& scene, const RayOptions& opt) {
+  return opt.light ? *opt.light : auto_light(scene.bounds);
+}
 
 /// The camera's frame, computed once per batch (or per range of one: the
 /// same inputs give the same floats).
