@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "core/hash_view.h"  // mix64
+#include "rtl_model/cost/cost.h"
 #include "rtl_model/model/cycle_model.h"
 #include "rtl_model/model/warm.h"
 #include "rtl_model/source/trace_source.h"
@@ -684,10 +685,14 @@ SamplePlan plan_sample(const RayStore& store, const TraceHeader& header, const S
   return plan;
 }
 
-nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, const Config& config) {
+nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, const Config& given) {
   if (opt_.unit_rays == 0) throw UserError("sampled model: --unit-rays must be at least 1");
   if (opt_.order != "image" && opt_.order != "trace")
     throw UserError(fmt::format("sampled model: unknown sample order \"{}\" (image or trace)", opt_.order));
+  const TraceInfo info = trace_info(header);
+  const RegisterWidths widths = size_registers(info, given);
+  const SlotChoice slot_choice = choose_slots(info, widths, given);
+  const Config config = with_slots(given, slot_choice);
   std::unique_ptr<RayStore> own;
   const RayStore* store = store_;
   if (!store) {
@@ -984,6 +989,8 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   if (!note.empty()) j["note"] = note;
   j["config"] = config.to_json();
   j["stat_units"] = stat_units_json(st);
+  j["registers"] = widths.to_json();
+  add_cost_report(j, info, widths, config, slot_choice, false);
   return j;
 }
 
