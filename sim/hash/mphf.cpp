@@ -45,10 +45,11 @@ struct KeyRec {
 Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<const NodeRef> values, uint32_t d_size) {
   const uint32_t t_size = static_cast<uint32_t>(keys.size());
   const std::size_t n = keys.size();
+  const HashCoeffs co = hash_coeffs(h.seed);
   // Count keys per bucket; the probes are recomputed below rather than
   // stored, which costs less than writing and reading them back.
   std::vector<uint32_t> start(d_size + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++start[hash_probe(h.scheme, h.seed, d_size, t_size, keys[i]).bucket + 1];
+  for (std::size_t i = 0; i < n; ++i) ++start[hash_probe(h.scheme, co, d_size, t_size, keys[i]).bucket + 1];
   uint32_t max_size = 0;
   for (uint32_t b = 0; b < d_size; ++b) max_size = std::max(max_size, start[b + 1]);
   std::inclusive_scan(start.begin(), start.end(), start.begin());
@@ -64,7 +65,7 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
     std::vector<uint32_t> front(parts);
     for (uint32_t q = 0; q < parts; ++q) front[q] = start[q * per];
     for (std::size_t i = 0; i < n; ++i) {
-      const HashProbe p = hash_probe(h.scheme, h.seed, d_size, t_size, keys[i]);
+      const HashProbe p = hash_probe(h.scheme, co, d_size, t_size, keys[i]);
       part[front[p.bucket / per]++] = {p.f, p.g, values[i], p.bucket};
     }
     // Pass 2: stable by bucket inside each partition (a cache-sized range).
@@ -97,8 +98,11 @@ Attempt try_build(PerfectHash& h, std::span<const uint64_t> keys, std::span<cons
   };
   h.d.assign(d_size, 0);
   h.t.assign(t_size, kNoRef);
-  const uint32_t d0_limit =
-      h.scheme == HashScheme::Plain ? 0 : std::min<uint32_t>(255, h.d1_bits >= 32 ? 0 : (1u << (32 - h.d1_bits)) - 1);
+  // Chd: d0 takes two bits (core/hash_view.h: the unit forms its candidates
+  // before the D read), and the entry has to fit 32 bits.
+  const uint32_t d0_limit = h.scheme == HashScheme::Plain
+                                ? 0
+                                : std::min<uint32_t>(kChdD0Count - 1, h.d1_bits >= 32 ? 0 : (1u << (32 - h.d1_bits)) - 1);
   uint32_t free_cursor = 0;
   // Slots are noted in the key records and T is filled in one pass at the
   // end: writing T (random) inside the search stalled it on a miss per key.
@@ -210,6 +214,14 @@ PerfectHash build_perfect_hash(std::span<const uint64_t> keys, std::span<const N
   uint32_t d_size = std::max<uint32_t>(1, static_cast<uint32_t>(opt.d_ratio * t_size));
   if (opt.scheme == HashScheme::Plain) d_size = next_coprime(d_size, t_size);
   uint64_t seed = opt.seed;
+  // Chd: a failed attempt first tries new seeds at the same |D| (a seed gives
+  // every bucket new candidate slots), and |D| grows when kSeedsPerSize of
+  // them failed. With two bits of d0 a table of tens of keys needs that to
+  // stay near |D| = |T| / 4 (31 keys: 0.32 growing at once, 0.26 so); large
+  // tables place at the first attempt either way. The plain scheme has no
+  // seed: |D| grows at once.
+  constexpr uint32_t kSeedsPerSize = 4;
+  uint32_t failed_at_size = 0;
   for (uint32_t attempt = 1; attempt <= opt.max_attempts; ++attempt) {
     h.seed = opt.scheme == HashScheme::Chd ? seed : 0;
     h.attempts = attempt;
@@ -230,9 +242,11 @@ PerfectHash build_perfect_hash(std::span<const uint64_t> keys, std::span<const N
       return h;
     }
     h.log.push_back(a.why);
+    seed = mix64(seed + attempt);
+    if (opt.scheme == HashScheme::Chd && ++failed_at_size < kSeedsPerSize) continue;
+    failed_at_size = 0;
     const uint32_t grown = std::max<uint32_t>(d_size + 1, static_cast<uint32_t>(d_size * opt.grow));
     d_size = opt.scheme == HashScheme::Plain ? next_coprime(grown, t_size) : grown;
-    seed = mix64(seed + attempt);
   }
   throw UserError(fmt::format("no perfect hash map for {} keys within {} attempts (last: {})", keys.size(),
                               opt.max_attempts, h.log.empty() ? "" : h.log.back()));

@@ -47,6 +47,7 @@ struct PerfectHash {
     v.seed = seed;
     v.scheme = scheme;
     v.d1_bits = d1_bits;
+    v.coeffs = hash_coeffs(seed);
     return v;
   }
   std::size_t keys() const { return t.size(); }
