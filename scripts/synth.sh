@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# scripts/synth.sh [--out DIR] [--widths "W ..."] [--jobs N]
+#
+# Synthesizes each RTL block of rtl_model/rtl with Yosys (generic cells:
+# `synth -flatten`, then `stat` and `ltp -noff`) at the trail widths the
+# shared scenes need and at 64 bits, and writes one JSON per block and width,
+# DIR/<block>_w<width>.json (default DIR: out/synth), plus DIR/summary.json
+# and DIR/summary.md. Schema and conventions: README.md, "Synthesis".
+#
+# Widths: a tree of depth d needs a d-bit trail and a (d+1)-bit key; the
+# depths come from `build/bin/trailsim info --json` on every scene in
+# ../shared/scenes (--widths gives them instead; without scenes or the
+# program, only 64 is synthesized and the script says so).
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+OUT="$ROOT/out/synth"
+WIDTHS=""
+JOBS="$(nproc 2>/dev/null || echo 2)"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --out) OUT="$2"; shift 2 ;;
+    --widths) WIDTHS="$2"; shift 2 ;;
+    --jobs) JOBS="$2"; shift 2 ;;
+    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "synth.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
+  esac
+done
+command -v yosys >/dev/null || { echo "synth.sh: yosys is not installed (scripts/deps.sh installs it)" >&2; exit 2; }
+mkdir -p "$OUT"
+OUT="$(cd "$OUT" && pwd)"
+RTL="$ROOT/rtl_model/rtl"
+SCENES="$ROOT/../shared/scenes"
+TRAILSIM="$ROOT/build/bin/trailsim"
+
+# The widths the shared scenes need, from their trees' depths.
+if [ -z "$WIDTHS" ]; then
+  if [ -x "$TRAILSIM" ] && [ -d "$SCENES" ]; then
+    for f in "$SCENES"/*.glb; do
+      d="$("$TRAILSIM" info "$f" --json 2>/dev/null | python3 -c 'import json,sys; print(json.load(sys.stdin)["bvh"]["depth"])')"
+      echo "synth.sh: $(basename "$f"): tree depth $d, a $d-bit trail" >&2
+      WIDTHS="$WIDTHS $d"
+    done
+  else
+    echo "synth.sh: no $TRAILSIM or no $SCENES: synthesizing at 64 bits only (--widths gives others)" >&2
+  fi
+  WIDTHS="$WIDTHS 64"
+fi
+WIDTHS="$(for w in $WIDTHS; do echo "$w"; done | sort -n | uniq | tr '\n' ' ')"
+echo "synth.sh: trail widths $WIDTHS" >&2
+
+# One job: block, width, top module, parameters, sources.
+jobs_file="$OUT/.jobs"
+: > "$jobs_file"
+add() { echo "$*" >> "$jobs_file"; }
+for w in $WIDTHS; do
+  k=$(( w < 64 ? w + 1 : 64 ))
+  add "backtrack $w bt_ray TW=$w,KW=$k,RW=32 bt_core.sv bt_regs_next.sv bt_ray.sv"
+  add "hash_lookup $w hash_lookup_top KW=$k mod_add.sv hash_pipe.sv hash_slot_calc.sv synth/hash_lookup_top.sv"
+  add "hash_lookup_mix64 $w hash_mix64_top KW=$k synth/hash_mix64_top.sv"
+  add "hash_lookup_plain $w hash_plain_top KW=$k mod_add.sv synth/hash_plain_top.sv"
+  add "backtrack_unit $w bt_unit TW=$w,KW=$k,RW=32,SLOTS=32,LAT=1,MAXN=8,LANES=4 ts_fifo.sv bt_core.sv bt_regs_next.sv bt_unit.sv"
+  add "hash_unit $w hash_unit KW=$k,SLOTS=32,LAT=4 ts_fifo.sv mod_add.sv hash_pipe.sv hash_slot_calc.sv hash_unit.sv"
+done
+add "stack 32 bt_stack N=8,RW=32 bt_stack.sv"
+
+run_one() {
+  local block="$1" width="$2" top="$3" params="$4"
+  shift 4
+  local srcs=""
+  for s in "$@"; do srcs="$srcs $RTL/$s"; done
+  local chp=""
+  IFS=',' read -ra kv <<< "$params"
+  for p in "${kv[@]}"; do chp="$chp -set ${p%%=*} ${p#*=}"; done
+  local log="$OUT/${block}_w${width}.log"
+  local script="read_verilog -sv$srcs; chparam$chp $top; synth -flatten -top $top; stat; ltp -noff"
+  if ! yosys -p "$script" > "$log" 2>&1; then
+    echo "synth.sh: yosys failed on $block at width $width; see $log" >&2
+    return 1
+  fi
+  python3 "$ROOT/scripts/synth_json.py" --log "$log" --block "$block" --width "$width" --top "$top" \
+    --params "$params" --script "$script" --out "$OUT/${block}_w${width}.json"
+  echo "synth.sh: $block at $width bits: $OUT/${block}_w${width}.json" >&2
+}
+export -f run_one
+export RTL OUT ROOT
+# Niced: synthesis is a background job on a shared machine.
+xargs -P "$JOBS" -L 1 bash -c 'nice -n 19 bash -c "run_one $*"' _ < "$jobs_file"
+rm -f "$jobs_file"
+python3 "$ROOT/scripts/synth_json.py" --summary "$OUT"
+echo "synth.sh: summary in $OUT/summary.md and $OUT/summary.json" >&2
