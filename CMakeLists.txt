@@ -45,6 +45,23 @@ find_package(fmt REQUIRED)
 find_package(zstd REQUIRED)
 find_package(Threads REQUIRED)
 
+# The RTL units (rtl_model/rtl) co-simulate through Verilator when it is
+# installed (backtrack.impl = rtl, the RTL tests); without it they are left
+# out and their tests skip, the rest builds as before. Yosys is only for
+# scripts/synth.sh.
+option(TRAILSIM_RTL "Build the Verilated RTL units when Verilator is found" ON)
+set(TRAILSIM_HAVE_RTL OFF)
+if(TRAILSIM_RTL)
+  find_package(verilator 5 QUIET HINTS $ENV{VERILATOR_ROOT} /usr/share/verilator)
+  if(verilator_FOUND)
+    set(TRAILSIM_HAVE_RTL ON)
+    message(STATUS "trailsim: Verilator ${verilator_VERSION} found, the RTL units are built")
+  else()
+    message(STATUS "trailsim: Verilator not found, the RTL units are not built (backtrack.impl=rtl is refused, "
+                   "the RTL tests skip); scripts/deps.sh installs it")
+  endif()
+endif()
+
 set(TRAILSIM_HAVE_CUDA OFF)
 if(TRAILSIM_CUDA)
   include(CheckLanguage)

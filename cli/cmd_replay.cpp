@@ -13,6 +13,7 @@
 #include "rtl_model/model/sampled_model.h"
 #include "rtl_model/source/trace_source.h"
 #include "rtl_model/stats/text_printer.h"
+#include "traces/capture.h"
 #include "traces/trace.h"
 
 namespace ts {
@@ -28,6 +29,7 @@ void register_replay(CLI::App& app) {
     bool quiet = false;
     rtl::SampleOptions sample;
     std::string heatmap;
+    std::string scene;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("replay", "Replay a trace in a model of the traversal unit and print its statistics");
@@ -72,6 +74,10 @@ void register_replay(CLI::App& app) {
                   "write per-pixel cycles, nodes visited and hash lookups to this OpenEXR file (and FILE.f32 with "
                   "FILE.f32.json beside it for previews); cycle and functional models")
       ->check([](const std::string& s) { return s.empty() ? std::string("needs a file name") : std::string(); });
+  cmd->add_option("--scene", a->scene,
+                  "the scene the trace was taken on, for backtrack.impl=rtl (the RTL units read node contents and the "
+                  "hash tables, which a trace does not hold); built again with the trace's BVH and hash options and "
+                  "checked against its fingerprints (default: the scene the trace names)");
   cmd->add_flag("--json", a->json, "print one JSON object");
   cmd->add_flag("--quiet", a->quiet, "no progress lines on stderr");
   cmd->callback([a]() {
@@ -101,6 +107,23 @@ void register_replay(CLI::App& app) {
       throw UserError("--heatmap needs every ray simulated: use --model cycle or --model functional");
     if (!a->heatmap.empty() && (h.width == 0 || h.height == 0))
       throw UserError(fmt::format("{}: the trace holds no image size, so it has no heat map", a->file));
+    // backtrack.impl=rtl: the trace's scene, built as the capture built it.
+    std::optional<Prepared> scene;
+    SceneView scene_view;
+    if (cfg.choice(rtl::P::backtrack_impl) == "rtl" && a->model == "sampled")
+      throw UserError("backtrack.impl=rtl: the RTL units run in the cycle model (--model cycle), not the sampled one");
+    if (cfg.choice(rtl::P::backtrack_impl) == "rtl" && a->model == "cycle") {
+      BuildArgs b;
+      b.scene = a->scene.empty() ? h.scene : a->scene;
+      b.quality = h.bvh_quality;
+      b.bvh.max_leaf_size = h.max_leaf_size;
+      if (!h.hash_scheme.empty()) b.hash_scheme = h.hash_scheme;
+      scene = prepare(b, !a->quiet);
+      check_fingerprint(h, fingerprint(scene->bvh), scene->hash ? hash_fingerprint(*scene->hash) : 0,
+                        fmt::format("{} (scene {})", a->file, b.scene));
+      scene_view = scene->view();
+      opt.scene = &scene_view;
+    }
     std::vector<rtl::RayTiming> timings;
     std::vector<rtl::FunctionalRay> per_ray;
     if (!a->heatmap.empty()) opt.ray_timings = &timings;

@@ -11,6 +11,7 @@ PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-venv python3-pip
   clang libclang-rt-14-dev
+  verilator yosys
 )
 missing=()
 for p in "${PKGS[@]}"; do

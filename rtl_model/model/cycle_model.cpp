@@ -33,7 +33,7 @@ nlohmann::json CycleModel::run(RaySource& source, const TraceHeader& header, con
   // off it followed the size of the environment, so the stack's offset: most
   // likely 4K aliasing against other hot data. On the heap, parent ran in
   // 0.185-0.22 s at each of 256 stack offsets 16 bytes apart.
-  auto unit_ptr = std::make_unique<Unit>(config, t, w, source);
+  auto unit_ptr = std::make_unique<Unit>(config, t, w, source, options_.scene);
   Unit& unit = *unit_ptr;
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = thread_cpu_seconds();

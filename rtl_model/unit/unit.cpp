@@ -6,6 +6,7 @@
 #include <chrono>
 
 #include "core/error.h"
+#include "golden/stats.h"
 #include "rtl_model/backtrack/impl/backtrack_unit.h"
 #include "rtl_model/box/impl/box_test.h"
 #include "rtl_model/dispatcher/impl/dispatcher.h"
@@ -15,11 +16,59 @@
 #include "rtl_model/memory/impl/memory_system.h"
 #include "rtl_model/stats/stat_set.h"
 #include "rtl_model/tri/impl/tri_units.h"
+#if TRAILSIM_HAVE_RTL
+#include "rtl_model/backtrack/impl/rtl_backtrack.h"
+#include "rtl_model/hash/impl/rtl_hash_lookup.h"
+#endif
 
 namespace ts::rtl {
 
-Unit::Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widths, RaySource& source)
+namespace {
+// backtrack.impl = rtl: what the Verilated units are built for, and the scene
+// they read (UserError, in words, for anything else).
+void check_rtl(const Config& c, const TraceInfo& t, const SceneView* scene) {
+#if !TRAILSIM_HAVE_RTL
+  (void)c;
+  (void)t;
+  (void)scene;
+  throw UserError(
+      "backtrack.impl=rtl: this trailsim was built without Verilator, so without the RTL units; install verilator "
+      "(scripts/deps.sh) and build again, or use backtrack.impl=model");
+#else
+  if (t.method != Method::Hash && t.method != Method::Stack)
+    throw UserError(fmt::format("backtrack.impl=rtl: the RTL backtrack unit has the hash method and the stack "
+                                "baseline; this trace is of the {} method (use backtrack.impl=model)",
+                                method_name(t.method)));
+  if (!scene)
+    throw UserError("backtrack.impl=rtl needs the trace's scene: the RTL units compute from node contents and read "
+                    "the hash tables, which a trace does not hold (trailsim replay --scene)");
+  if (scene->node_count != t.inner_nodes || scene->leaf_count != t.leaves ||
+      (t.method == Method::Hash && (scene->hash.d_size != t.d_size || scene->hash.t_size != t.t_size)))
+    throw UserError(fmt::format("backtrack.impl=rtl: the scene given has {} inner nodes, {} leaves and |D| = {}, "
+                                "|T| = {}; the trace was taken on {}, {}, {} and {}",
+                                scene->node_count, scene->leaf_count, scene->hash.d_size, scene->hash.t_size,
+                                t.inner_nodes, t.leaves, t.d_size, t.t_size));
+  if (t.method == Method::Hash && scene->hash.scheme != HashScheme::Chd)
+    throw UserError("backtrack.impl=rtl: the RTL hash pipeline computes the chd scheme; the plain scheme's "
+                    "k mod |T| and k mod |D| would each be a divider (use backtrack.impl=model)");
+  const uint64_t slots = c[P::unit_ray_slots];
+  if (slots > RtlBacktrack::kSlots)
+    throw UserError(fmt::format("backtrack.impl=rtl: the RTL units are built for at most {} ray slots; "
+                                "unit.ray_slots is {}", RtlBacktrack::kSlots, slots));
+  if (c[P::backtrack_latency] != RtlBacktrack::kLatency || c[P::hash_latency] != RtlHashLookup::kLatency)
+    throw UserError(fmt::format("backtrack.impl=rtl: the RTL units are built with backtrack.latency {} and "
+                                "hash.latency {}; this configuration has {} and {}",
+                                RtlBacktrack::kLatency, RtlHashLookup::kLatency, c[P::backtrack_latency],
+                                c[P::hash_latency]));
+#endif
+}
+}  // namespace
+
+Unit::Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widths, RaySource& source,
+           const SceneView* scene)
     : cfg_(cfg), trace_(trace), amap_(AddressMap::make(trace, cfg)), source_(source) {
+  rtl_ = cfg_.choice(P::backtrack_impl) == "rtl";
+  if (rtl_) check_rtl(cfg_, trace_, scene);
   const uint32_t slots = static_cast<uint32_t>(cfg_[P::unit_ray_slots]);
   ctx_.cfg = &cfg_;
   ctx_.trace = &trace_;
@@ -35,12 +84,33 @@ Unit::Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widt
                                              source.tri_prims());
 
   // Built consumers first, so each producer is given its next unit's input.
-  auto hash = std::make_unique<HashLookup>(ctx_, &returns_);
+  std::unique_ptr<IHashLookup> hash;
+  std::unique_ptr<IBacktrack> backtrack;
+#if TRAILSIM_HAVE_RTL
+  std::vector<uint64_t>* hash_keys = nullptr;
+  if (rtl_) {
+    auto h = std::make_unique<RtlHashLookup>(ctx_, *scene, &returns_);
+    hash_keys = &h->input_keys();
+    hash = std::move(h);
+  }
+#endif
+  if (!rtl_) {
+    auto h = std::make_unique<HashLookup>(ctx_, &returns_);
+    hash_ = h.get();
+    hash = std::move(h);
+  }
   auto tri_test = std::make_unique<TriTest>(ctx_, &returns_);
   auto tri_fetch = std::make_unique<TriFetch>(ctx_, &tri_test->input());
   auto leaf = std::make_unique<LeafSequencer>(ctx_, &tri_fetch->input(), &returns_);
   auto box = std::make_unique<BoxTest>(ctx_, &returns_);
-  auto backtrack = std::make_unique<BacktrackUnit>(ctx_, &returns_, &hash->input());
+#if TRAILSIM_HAVE_RTL
+  if (rtl_) backtrack = std::make_unique<RtlBacktrack>(ctx_, *scene, &returns_, &hash->input(), hash_keys);
+#endif
+  if (!rtl_) {
+    auto b = std::make_unique<BacktrackUnit>(ctx_, &returns_, &hash->input());
+    backtrack_ = b.get();
+    backtrack = std::move(b);
+  }
   auto fetch = std::make_unique<NodeFetch>(ctx_, &box->input(), &leaf->input());
   auto disp = std::make_unique<Dispatcher>(ctx_, *check_, source_, &returns_, &fetch->input(), &backtrack->input());
   dispatcher_ = disp.get();
@@ -50,8 +120,6 @@ Unit::Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widt
   leaf_ = leaf.get();
   tri_fetch_ = tri_fetch.get();
   tri_test_ = tri_test.get();
-  backtrack_ = backtrack.get();
-  hash_ = hash.get();
   mem_ = static_cast<MemorySystem*>(memory_.get());
   // Wake-ups: index of each component in order_ (below) and the queues between them.
   next_.assign(9, 0);
@@ -86,7 +154,8 @@ Unit::Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widt
 Unit::~Unit() = default;
 
 uint64_t Unit::run(const RunOptions& opt) {
-  const bool fast_forward = cfg_[P::sim_fast_forward] != 0;
+  // The RTL units are clocked in every cycle: the loop ticks.
+  const bool fast_forward = cfg_[P::sim_fast_forward] != 0 && !rtl_;
   ctx_.timings = opt.ray_timings;
   if (opt.before_run) opt.before_run(*mem_, amap_);
   if (ctx_.timings) ctx_.timings->clear();

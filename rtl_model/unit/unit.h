@@ -21,6 +21,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/traverse.h"
 #include "rtl_model/check/functional_check.h"
 #include "rtl_model/common/queue.h"
 #include "rtl_model/config/config.h"
@@ -54,11 +55,17 @@ struct RunOptions {
   /// When set, called once before the first cycle with the unit's memory
   /// system and address map (the sampled model warms the caches there).
   std::function<void(MemorySystem&, const AddressMap&)> before_run;
+  /// The scene the trace was taken on (its node and hash arrays), for
+  /// backtrack.impl = rtl: the RTL units compute from node contents and read
+  /// the hash tables, which a trace does not hold. Not needed otherwise.
+  const SceneView* scene = nullptr;
 };
 
 class Unit {
  public:
-  Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widths, RaySource& source);
+  /// `scene`: see RunOptions::scene (backtrack.impl = rtl needs it).
+  Unit(const Config& cfg, const TraceInfo& trace, const RegisterWidths& widths, RaySource& source,
+       const SceneView* scene = nullptr);
   ~Unit();
   Unit(const Unit&) = delete;
   Unit& operator=(const Unit&) = delete;
@@ -100,6 +107,10 @@ class Unit {
   BacktrackUnit* backtrack_ = nullptr;
   HashLookup* hash_ = nullptr;
   MemorySystem* mem_ = nullptr;
+  /// backtrack.impl = rtl: the backtrack and hash units are the Verilated
+  /// RTL, clocked in every cycle (the loop ticks; the C++ units above that
+  /// the fast-forward loop calls directly are then null).
+  bool rtl_ = false;
   std::vector<IComponent*> order_;  ///< operate order; memory last
   /// Each component's next event. With fast-forwarding only components whose
   /// entry is due operate; queues and the memory system lower the entries of
