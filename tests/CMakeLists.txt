@@ -22,6 +22,18 @@ foreach(src ${TRAILSIM_TEST_SOURCES})
   gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
 endforeach()
 
+# The RTL's own tests (test_rtl_verilog) clock bt_core at every trail width
+# through a test-only top (tests/rtl/bt_core_widths.sv): built where
+# Verilator is; without it the test says it skipped.
+if(TRAILSIM_HAVE_RTL AND TARGET test_rtl_verilog)
+  add_library(trailsim_vrtl_test STATIC)
+  verilate(trailsim_vrtl_test PREFIX Vbt_core_widths TOP_MODULE bt_core_widths
+           SOURCES ${CMAKE_SOURCE_DIR}/rtl_model/rtl/bt_core.sv ${CMAKE_CURRENT_SOURCE_DIR}/rtl/bt_core_widths.sv
+           VERILATOR_ARGS -Wall -O2)
+  target_compile_options(trailsim_vrtl_test PRIVATE -w)
+  target_link_libraries(test_rtl_verilog PRIVATE trailsim_vrtl_test)
+endif()
+
 # The benchmark programs are not tests, but how they refuse bad arguments is
 # checked (they exit before any scene is built): the message, and a non-zero exit.
 if(TARGET bench_rtl)
