@@ -1,16 +1,26 @@
 #!/usr/bin/env bash
 # scripts/synth.sh [--out DIR] [--widths "W ..."] [--jobs N]
 #
-# Synthesizes each RTL block of rtl_model/rtl with Yosys (generic cells:
+# Synthesizes the RTL blocks of rtl_model/rtl with Yosys (generic cells:
 # `synth -flatten`, then `stat` and `ltp -noff`) at the trail widths the
-# shared scenes need and at 64 bits, and writes one JSON per block and width,
-# DIR/<block>_w<width>.json (default DIR: out/synth), plus DIR/summary.json
-# and DIR/summary.md. Schema and conventions: README.md, "Synthesis".
+# shared scenes need and at 64 bits, and writes one JSON per block and
+# width (default DIR: out/synth; schema and conventions in README.md,
+# "Synthesis"):
+#   DIR/<block>_w<width>.json       the unit's logic, one of each per unit:
+#                                   backtrack, hash_lookup, hash_slot (what
+#                                   `trailsim replay --synth DIR` adds up)
+#   DIR/more/<block>_w<width>.json  per-ray blocks (backtrack_ray, stack),
+#                                   whole units at 32 slots (backtrack_unit,
+#                                   hash_unit) and what other hash schemes
+#                                   would cost (*_mix64, *_plain): not summed
+# plus DIR/summary.json and DIR/summary.md over both.
 #
 # Widths: a tree of depth d needs a d-bit trail and a (d+1)-bit key; the
 # depths come from `build/bin/trailsim info --json` on every scene in
 # ../shared/scenes (--widths gives them instead; without scenes or the
-# program, only 64 is synthesized and the script says so).
+# program, only 64 is synthesized and the script says so). A block that
+# does not depend on the width (hash_slot, stack) is synthesized once and
+# written at every width.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 OUT="$ROOT/out/synth"
@@ -21,7 +31,7 @@ while [ $# -gt 0 ]; do
     --out) OUT="$2"; shift 2 ;;
     --widths) WIDTHS="$2"; shift 2 ;;
     --jobs) JOBS="$2"; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "synth.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -48,41 +58,59 @@ fi
 WIDTHS="$(for w in $WIDTHS; do echo "$w"; done | sort -n | uniq | tr '\n' ' ')"
 echo "synth.sh: trail widths $WIDTHS" >&2
 
-# One job: block, width, top module, parameters, sources.
+# One job: folder, block, width, top module, parameters ("-": none), sources.
 jobs_file="$OUT/.jobs"
 : > "$jobs_file"
 add() { echo "$*" >> "$jobs_file"; }
 for w in $WIDTHS; do
   k=$(( w < 64 ? w + 1 : 64 ))
-  add "backtrack $w bt_ray TW=$w,KW=$k,RW=32 bt_core.sv bt_regs_next.sv bt_ray.sv"
-  add "hash_lookup $w hash_lookup_top KW=$k mod_add.sv hash_pipe.sv hash_slot_calc.sv synth/hash_lookup_top.sv"
-  add "hash_lookup_mix64 $w hash_mix64_top KW=$k synth/hash_mix64_top.sv"
-  add "hash_lookup_plain $w hash_plain_top KW=$k mod_add.sv synth/hash_plain_top.sv"
-  add "backtrack_unit $w bt_unit TW=$w,KW=$k,RW=32,SLOTS=32,LAT=1,MAXN=8,LANES=4 ts_fifo.sv bt_core.sv bt_regs_next.sv bt_unit.sv"
-  add "hash_unit $w hash_unit KW=$k,SLOTS=32,LAT=4 ts_fifo.sv mod_add.sv hash_pipe.sv hash_slot_calc.sv hash_unit.sv"
+  add ". backtrack $w bt_step_top TW=$w,KW=$k bt_core.sv synth/bt_step_top.sv"
+  add ". hash_lookup $w hash_lookup_top KW=$k mod_add.sv hash_pipe.sv hash_slot_calc.sv synth/hash_lookup_top.sv"
+  add "more backtrack_ray $w bt_ray TW=$w,KW=$k,RW=32 bt_core.sv bt_regs_next.sv bt_ray.sv"
+  add "more backtrack_unit $w bt_unit TW=$w,KW=$k,RW=32,SLOTS=32,LAT=1,MAXN=8,LANES=4 ts_fifo.sv bt_core.sv bt_regs_next.sv bt_unit.sv"
+  add "more hash_unit $w hash_unit KW=$k,SLOTS=32,LAT=4 ts_fifo.sv mod_add.sv hash_pipe.sv hash_slot_calc.sv hash_unit.sv"
+  add "more hash_lookup_mix64 $w hash_mix64_top KW=$k synth/hash_mix64_top.sv"
+  add "more hash_lookup_plain $w hash_plain_top KW=$k mod_add.sv synth/hash_plain_top.sv"
 done
-add "stack 32 bt_stack N=8,RW=32 bt_stack.sv"
+# Width-free blocks: 32-bit table indices after the D read; the stack's
+# entries are 32-bit node references (stack.onchip_entries 8).
+add ". hash_slot 0 hash_slot_top - mod_add.sv hash_pipe.sv hash_slot_calc.sv synth/hash_lookup_top.sv"
+add "more hash_slot_mix64 0 hash_mod_slot_top - synth/hash_mix64_top.sv"
+add "more hash_slot_plain 0 hash_plain_slot_top - mod_add.sv synth/hash_plain_top.sv"
+add "more stack 0 bt_stack N=8,RW=32 bt_stack.sv"
 
 run_one() {
-  local block="$1" width="$2" top="$3" params="$4"
-  shift 4
+  local dir="$OUT/$1" block="$2" width="$3" top="$4" params="$5"
+  shift 5
+  mkdir -p "$dir"
   local srcs=""
   for s in "$@"; do srcs="$srcs $RTL/$s"; done
   local chp=""
-  IFS=',' read -ra kv <<< "$params"
-  for p in "${kv[@]}"; do chp="$chp -set ${p%%=*} ${p#*=}"; done
-  local log="$OUT/${block}_w${width}.log"
-  local script="read_verilog -sv$srcs; chparam$chp $top; synth -flatten -top $top; stat; ltp -noff"
-  if ! yosys -p "$script" > "$log" 2>&1; then
+  if [ "$params" != "-" ]; then
+    IFS=',' read -ra kv <<< "$params"
+    for p in "${kv[@]}"; do chp="$chp -set ${p%%=*} ${p#*=}"; done
+    chp="chparam$chp $top; "
+  fi
+  local tag="${block}_w${width}"
+  local log="$dir/$tag.log" net="$dir/$tag.netlist.json"
+  local script="read_verilog -sv$srcs; ${chp}synth -flatten -top $top; stat; ltp -noff"
+  if ! yosys -p "$script; write_json $net" > "$log" 2>&1; then
     echo "synth.sh: yosys failed on $block at width $width; see $log" >&2
     return 1
   fi
-  python3 "$ROOT/scripts/synth_json.py" --log "$log" --block "$block" --width "$width" --top "$top" \
-    --params "$params" --script "$script" --out "$OUT/${block}_w${width}.json"
-  echo "synth.sh: $block at $width bits: $OUT/${block}_w${width}.json" >&2
+  # A width-free block (width 0) is written at every width.
+  local widths="$width"
+  [ "$width" = 0 ] && widths="$WIDTHS"
+  for w in $widths; do
+    python3 "$ROOT/scripts/synth_json.py" --log "$log" --netlist "$net" --block "$block" --width "$w" --top "$top" \
+      --params "${params#-}" --script "$script" --width_free "$([ "$width" = 0 ] && echo 1 || echo 0)" \
+      --out "$dir/${block}_w${w}.json"
+  done
+  rm -f "$net"
+  echo "synth.sh: $block at ${width/#0/every} width: $dir/${block}_w*.json" >&2
 }
 export -f run_one
-export RTL OUT ROOT
+export RTL OUT ROOT WIDTHS
 # Niced: synthesis is a background job on a shared machine.
 xargs -P "$JOBS" -L 1 bash -c 'nice -n 19 bash -c "run_one $*"' _ < "$jobs_file"
 rm -f "$jobs_file"

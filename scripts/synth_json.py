@@ -15,11 +15,19 @@ Conventions (also in every JSON, key "convention"):
 - gate equivalents: transistors / 4 (one GE is a two-input NAND).
 - logic depth: `ltp -noff`, the longest path in cells between registers,
   inputs and outputs (each generic cell one level).
-- one cycle at 1 GHz: FO4 delay = 360 ps x drawn gate length in um
-  (Hrishikesh et al., "The Optimal Logic Depth per Pipeline Stage is 6 to 8
-  FO4 Inverter Delays", ISCA 2002), taken at 2 FO4 per generic cell (XOR and
-  MUX levels are slower than one FO4), with 10 FO4 set aside for the
-  flip-flops, clock skew and wires.
+- path delay: the cells of that path by the method of logical effort
+  (Sutherland, Sproull and Harris, "Logical Effort", 1999): a stage's delay
+  is g h + p in units of tau, with logical effort g and parasitic delay p
+  of its gate (inverter 1, 1; NAND2 4/3, 2; NOR2 5/3, 2; XOR2 4, 4;
+  MUX2 2, 4; AOI21/OAI21 2, 3; AOI22/OAI22 2, 4; AND2 and OR2 as NAND2 and
+  NOR2 each driving an inverter, the stage effort split) and every gate
+  driving four of its kind (h = 4), so an inverter is one FO4 (5 tau).
+- one cycle at 1 GHz: FO4 = 360 ps x the drawn gate length in um, the rule
+  of thumb Hrishikesh et al. use ("The Optimal Logic Depth per Pipeline
+  Stage is 6 to 8 FO4 Inverter Delays", ISCA 2002), at 28 nm (the GTX Titan
+  X's node, DESIGN.md) and 45 nm; 5 FO4 of each cycle are set aside for the
+  flip-flops, clock skew and wires (an assumption). Wire delay beyond that
+  and the fan-out actually in the netlist are not modelled.
 """
 import argparse
 import json
@@ -35,11 +43,42 @@ TRANSISTORS = {
 CONVENTION = ("transistors: static CMOS per generic cell (NOT 2, NAND/NOR 4, AND/OR/ANDNOT/ORNOT 6, "
               "AOI3/OAI3 6, AOI4/OAI4 8, XOR/XNOR 12, MUX 12, NMUX 10; D flip-flop 24, +12 with enable, "
               "+6 with synchronous reset or set, +4 with asynchronous reset); gate equivalents = transistors / 4 "
-              "(a two-input NAND); logic depth = Yosys ltp -noff (cells between registers, inputs, outputs)")
+              "(a two-input NAND); logic depth = Yosys ltp -noff (cells between registers, inputs, outputs); "
+              "path delay = logical effort (g h + p, h = 4) of the cells of that path, in FO4; one cycle at 1 GHz "
+              "with FO4 = 360 ps x drawn gate length in um, 5 FO4 for flip-flops, skew and wires")
 NODES_NM = {"28nm": 28, "45nm": 45}
 FO4_PS_PER_UM = 360.0
-FO4_PER_LEVEL = 2.0
-OVERHEAD_FO4 = 10.0
+OVERHEAD_FO4 = 5.0
+H = 4.0
+TAU_PER_FO4 = 5.0
+# Logical effort g and parasitic delay p of a gate (Sutherland, Sproull and Harris 1999).
+LE = {"INV": (1.0, 1.0), "NAND2": (4 / 3, 2.0), "NOR2": (5 / 3, 2.0), "XOR2": (4.0, 4.0), "MUX2": (2.0, 4.0),
+      "AOI21": (2.0, 3.0), "AOI22": (2.0, 4.0)}
+
+
+def stage_tau(gate, h):
+    g, p = LE[gate]
+    return g * h + p
+
+
+def two_stage_tau(gate, h):
+    """A gate and an inverter after it driving h: the stage effort g h split evenly over the two."""
+    g, p = LE[gate]
+    f = (g * h) ** 0.5
+    return 2 * f + p + 1.0
+
+
+# Delay of each generic cell, in tau, driving four of its kind.
+CELL_TAU = {
+    "$_NOT_": stage_tau("INV", H), "$_BUF_": two_stage_tau("INV", H),
+    "$_NAND_": stage_tau("NAND2", H), "$_NOR_": stage_tau("NOR2", H),
+    "$_AND_": two_stage_tau("NAND2", H), "$_OR_": two_stage_tau("NOR2", H),
+    "$_ANDNOT_": stage_tau("NOR2", H), "$_ORNOT_": stage_tau("NAND2", H),
+    "$_XOR_": stage_tau("XOR2", H), "$_XNOR_": stage_tau("XOR2", H),
+    "$_MUX_": stage_tau("MUX2", H), "$_NMUX_": stage_tau("MUX2", H),
+    "$_AOI3_": stage_tau("AOI21", H), "$_OAI3_": stage_tau("AOI21", H),
+    "$_AOI4_": stage_tau("AOI22", H), "$_OAI4_": stage_tau("AOI22", H),
+}
 
 
 def flop_transistors(cell):
@@ -99,7 +138,9 @@ def parse_log(path, top):
     lt = re.search(r"Longest topological path in \S+ \(length=(\d+)\):\n((?:\s+\d+: .*\n)*)", text)
     if not lt:
         raise SystemExit(f"synth_json: no ltp result in {path}")
-    nodes = [re.sub(r"^\s+\d+: ", "", l).split(" (via")[0].strip() for l in lt.group(2).splitlines() if l.strip()]
+    lines = [l for l in lt.group(2).splitlines() if l.strip()]
+    nodes = [re.sub(r"^\s+\d+: ", "", l).split(" (via")[0].strip() for l in lines]
+    vias = [re.search(r"\(via (.*)\)\s*$", l).group(1) if "(via" in l else None for l in lines]
     public = [n[1:].replace(" [", "[") for n in nodes if n.startswith("\\")]
     return {
         "yosys": ver.group(1) if ver else "unknown",
@@ -108,21 +149,44 @@ def parse_log(path, top):
         "logic_depth": int(lt.group(1)),
         "path_nodes": nodes,
         "path_public": public,
+        "path_vias": vias,
     }
 
 
-def timing(depth):
-    """Whether `depth` levels fit one cycle at 1 GHz at each node (module docstring)."""
+def path_fo4(vias, netlist, top):
+    """The longest path's delay in FO4: its cells' delays by logical effort."""
+    cells = netlist["modules"][top]["cells"]
+    tau = 0.0
+    for v in vias:
+        if v is None:
+            continue
+        c = cells.get(v) or cells.get("\\" + v)
+        if c is None:
+            raise SystemExit(f"synth_json: ltp names cell {v}, which the netlist does not hold")
+        t = c["type"]
+        if t not in CELL_TAU:
+            if is_flop(t):
+                continue  # ltp -noff starts and ends at flip-flops
+            raise SystemExit(f"synth_json: no delay for cell type {t}")
+        tau += CELL_TAU[t]
+    return tau / TAU_PER_FO4
+
+
+def timing(fo4_path):
+    """Whether a path of `fo4_path` FO4 fits one cycle at 1 GHz at each node (module docstring)."""
     out = {}
     for node, nm in NODES_NM.items():
-        fo4 = FO4_PS_PER_UM * nm / 1000.0
-        levels = int((1000.0 / fo4 - OVERHEAD_FO4) / FO4_PER_LEVEL)
-        out[node] = {"fo4_ps": round(fo4, 2), "levels_per_cycle": levels, "fits_one_cycle": depth <= levels}
+        fo4_ps = FO4_PS_PER_UM * nm / 1000.0
+        budget = 1000.0 / fo4_ps - OVERHEAD_FO4
+        out[node] = {"fo4_ps": round(fo4_ps, 2), "fo4_per_cycle": round(budget, 1),
+                     "path_ps": round(fo4_path * fo4_ps, 1), "fits_one_cycle": fo4_path <= budget}
     return out
 
 
 def block_json(a):
     r = parse_log(a.log, a.top)
+    with open(a.netlist) as f:
+        fo4 = path_fo4(r["path_vias"], json.load(f), a.top)
     params = dict(kv.split("=") for kv in a.params.split(",")) if a.params else {}
     params = {k: int(v) for k, v in params.items()}
     trans = sum(n * cell_transistors(c) for c, n in r["cells"].items())
@@ -131,6 +195,7 @@ def block_json(a):
     j = {
         "block": a.block,
         "width": a.width,
+        "width_free": bool(a.width_free),
         "trail_bits": params.get("TW", None),
         "key_bits": params.get("KW", None),
         "top": a.top,
@@ -147,8 +212,9 @@ def block_json(a):
             "to": r["path_nodes"][-1] if r["path_nodes"] else "",
             "through": pub,
             "what": " -> ".join(pub) if pub else "",
+            "fo4": round(fo4, 1),
         },
-        "one_cycle_at_1ghz": timing(r["logic_depth"]),
+        "one_cycle_at_1ghz": timing(fo4),
         "convention": CONVENTION,
         "yosys": r["yosys"],
         "script": a.script,
@@ -161,31 +227,37 @@ def block_json(a):
 
 def summary(folder):
     rows = []
-    for name in sorted(os.listdir(folder)):
-        if name.endswith(".json") and name != "summary.json":
-            rows.append(json.load(open(os.path.join(folder, name))))
-    rows.sort(key=lambda r: (r["block"], r["width"]))
-    s = {"rows": [{k: r[k] for k in ("block", "width", "trail_bits", "key_bits", "cell_count", "flip_flops",
+    for sub in ("", "more"):
+        d = os.path.join(folder, sub)
+        if not os.path.isdir(d):
+            continue
+        for name in sorted(os.listdir(d)):
+            if name.endswith(".json") and not name.endswith(".netlist.json") and not name.startswith("summary"):
+                r = json.load(open(os.path.join(d, name)))
+                r["folder"] = sub or "."
+                rows.append(r)
+    rows.sort(key=lambda r: (r["folder"], r["block"], r["width"]))
+    s = {"rows": [{k: r[k] for k in ("folder", "block", "width", "trail_bits", "key_bits", "cell_count", "flip_flops",
                                      "transistors", "gate_equivalents", "logic_depth")} |
-                  {"longest_path": r["longest_path"]["what"], "one_cycle_at_1ghz": r["one_cycle_at_1ghz"]}
+                  {"longest_path": r["longest_path"]["what"], "path_fo4": r["longest_path"]["fo4"],
+                   "one_cycle_at_1ghz": r["one_cycle_at_1ghz"]}
                   for r in rows],
          "convention": CONVENTION}
     with open(os.path.join(folder, "summary.json.tmp"), "w") as f:
         json.dump(s, f, indent=1)
         f.write("\n")
     os.replace(os.path.join(folder, "summary.json.tmp"), os.path.join(folder, "summary.json"))
-    lines = ["| block | width | cells | flip-flops | GE | transistors | depth | 1 GHz, 28 nm | 1 GHz, 45 nm | longest path |",
-             "|---|---:|---:|---:|---:|---:|---:|---|---|---|"]
+    lines = ["| folder | block | width | cells | flip-flops | GE | transistors | depth | path FO4 | 1 GHz, 28 nm | 1 GHz, 45 nm | longest path |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---|---|---|"]
     for r in rows:
         t = r["one_cycle_at_1ghz"]
-        fit = lambda n: f"{'yes' if t[n]['fits_one_cycle'] else 'no'} ({t[n]['levels_per_cycle']})"
-        lines.append(f"| {r['block']} | {r['width']} | {r['cell_count']} | {r['flip_flops']} | {r['gate_equivalents']:.0f} | "
-                     f"{r['transistors']} | {r['logic_depth']} | {fit('28nm')} | {fit('45nm')} | "
+        fit = lambda n: f"{'yes' if t[n]['fits_one_cycle'] else 'no'} ({t[n]['path_ps']:.0f} ps)"
+        lines.append(f"| {r['folder']} | {r['block']} | {r['width']}{' (any)' if r.get('width_free') else ''} | {r['cell_count']} | {r['flip_flops']} | {r['gate_equivalents']:.0f} | "
+                     f"{r['transistors']} | {r['logic_depth']} | {r['longest_path']['fo4']} | {fit('28nm')} | {fit('45nm')} | "
                      f"{r['longest_path']['what']} |")
     lines.append("")
-    lines.append("Conventions: " + CONVENTION + ". One cycle: the depth against the levels that fit 1 ns "
-                 "(FO4 = 360 ps x drawn gate length in um, Hrishikesh et al. ISCA 2002; 2 FO4 a level; 10 FO4 "
-                 "for flip-flops, skew and wires), in brackets.")
+    lines.append("Conventions: " + CONVENTION + " (scripts/synth_json.py). In brackets: the path's delay at that "
+                 "node; it fits when it is at most 1 ns less 5 FO4.")
     with open(os.path.join(folder, "summary.md.tmp"), "w") as f:
         f.write("\n".join(lines) + "\n")
     os.replace(os.path.join(folder, "summary.md.tmp"), os.path.join(folder, "summary.md"))
@@ -200,14 +272,17 @@ def main():
     ap.add_argument("--params", default="")
     ap.add_argument("--script", default="")
     ap.add_argument("--out")
+    ap.add_argument("--netlist", help="the design as Yosys write_json wrote it (for the path's cell types)")
+    ap.add_argument("--width_free", type=int, default=0,
+                    help="1: the block does not depend on the trail width (written at every width)")
     ap.add_argument("--summary", help="folder of block JSONs: write summary.json and summary.md there")
     a = ap.parse_args()
     if a.summary:
         summary(a.summary)
-    elif a.log and a.block and a.width is not None and a.top and a.out:
+    elif a.log and a.block and a.width is not None and a.top and a.out and a.netlist:
         block_json(a)
     else:
-        ap.error("give --summary DIR, or --log, --block, --width, --top and --out")
+        ap.error("give --summary DIR, or --log, --netlist, --block, --width, --top and --out")
 
 
 if __name__ == "__main__":
