@@ -120,6 +120,11 @@ def is_flop(cell):
     return flop_transistors(cell) is not None
 
 
+def is_top(name, top):
+    """Whether a Yosys module name is the top's (chparam can rename it $paramod$...\\top)."""
+    return name == top or name.endswith("\\" + top)
+
+
 def parse_log(path, top):
     text = open(path).read()
     ver = re.search(r"^(Yosys \S+ \(git sha1 [0-9a-f]+[^)]*\))", text, re.M)
@@ -127,7 +132,7 @@ def parse_log(path, top):
     blocks = list(re.finditer(r"^=== (\S+) ===\n(.*?)(?=^===|\Z|^\d+\. )", text, re.M | re.S))
     stat = None
     for b in blocks:
-        if b.group(1) == top:
+        if is_top(b.group(1), top):
             stat = b.group(2)
     if stat is None:
         raise SystemExit(f"synth_json: no statistics of {top} in {path}")
@@ -155,7 +160,10 @@ def parse_log(path, top):
 
 def path_fo4(vias, netlist, top):
     """The longest path's delay in FO4: its cells' delays by logical effort."""
-    cells = netlist["modules"][top]["cells"]
+    mods = [m for name, m in netlist["modules"].items() if is_top(name, top)]
+    if len(mods) != 1:
+        raise SystemExit(f"synth_json: the netlist holds {len(mods)} modules named {top}")
+    cells = mods[0]["cells"]
     tau = 0.0
     for v in vias:
         if v is None:
