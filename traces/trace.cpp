@@ -11,12 +11,15 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <exception>
 #include <filesystem>
-#include <future>
 #include <limits>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #include "core/error.h"
 
@@ -232,15 +235,15 @@ void chunk_pixel_stats(std::span<const RayRecord> rays, uint32_t width, TraceChu
 namespace {
 
 /// The uncompressed payload of a chunk: RayRecord[rays] then Event[events],
-/// as they lie in memory. (Measured on conference, diffuse: zstd finds the
-/// events that neighbouring rays repeat better in this layout than in one
-/// split by field, 70 against 95 bytes per ray.)
-std::string encode_chunk_payload(const std::vector<RayRecord>& rays, const std::vector<Event>& events) {
-  std::string s;
+/// as they lie in memory, into `s` (its capacity reused). (Measured on
+/// conference, diffuse: zstd finds the events that neighbouring rays repeat
+/// better in this layout than in one split by field, 70 against 95 bytes per
+/// ray.)
+void encode_chunk_payload(const std::vector<RayRecord>& rays, const std::vector<Event>& events, std::string& s) {
+  s.clear();
   s.reserve(rays.size() * sizeof(RayRecord) + events.size() * sizeof(Event));
   s.append(reinterpret_cast<const char*>(rays.data()), rays.size() * sizeof(RayRecord));
   s.append(reinterpret_cast<const char*>(events.data()), events.size() * sizeof(Event));
-  return s;
 }
 
 struct PendingChunk {
@@ -249,25 +252,53 @@ struct PendingChunk {
   uint32_t crc = 0;
 };
 
-/// Encodes and compresses one chunk (pure: the same input gives the same bytes).
-PendingChunk compress_chunk(uint64_t first_ray, const std::vector<RayRecord>& rays, const std::vector<Event>& events,
-                            int level, uint32_t width) {
-  PendingChunk c;
-  chunk_pixel_stats(rays, width, c.info);
-  c.info.first_ray = first_ray;
-  c.info.ray_count = static_cast<uint32_t>(rays.size());
-  c.info.event_count = events.size();
-  const std::string raw = encode_chunk_payload(rays, events);
-  c.info.raw_bytes = raw.size();
+struct FreeCCtx {
+  void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
+};
+
+/// What compress_payload keeps from chunk to chunk, so that a long capture
+/// does not allocate a chunk's worth per chunk: the output buffer and the
+/// context (ZSTD_compress makes one per call, 1.3 MB at level 3 by
+/// ZSTD_estimateCCtxSize in zstd 1.5.4; with the same level,
+/// ZSTD_compressCCtx writes the same frame).
+struct CompressScratch {
+  std::unique_ptr<char[]> out;
+  std::size_t out_size = 0;
+  std::unique_ptr<ZSTD_CCtx, FreeCCtx> cctx;
+};
+
+/// The index entry of a chunk as far as its rays give it (not its place in
+/// the file, nor its compressed size), and its payload into `payload` (its
+/// capacity reused).
+void encode_chunk(uint64_t first_ray, const std::vector<RayRecord>& rays, const std::vector<Event>& events,
+                  uint32_t width, TraceChunkInfo& info, std::string& payload) {
+  info = TraceChunkInfo{};
+  chunk_pixel_stats(rays, width, info);
+  info.first_ray = first_ray;
+  info.ray_count = static_cast<uint32_t>(rays.size());
+  info.event_count = events.size();
+  encode_chunk_payload(rays, events, payload);
+  info.raw_bytes = payload.size();
+}
+
+/// Compresses a chunk's payload into c.compressed (its capacity reused) and
+/// fills the rest of c. Pure: the same payload gives the same bytes.
+void compress_payload(const std::string& raw, int level, CompressScratch& scratch, PendingChunk& c) {
   // Uninitialised: the bound is about the raw size, the frame far smaller.
   const std::size_t bound = ZSTD_compressBound(raw.size());
-  const std::unique_ptr<char[]> out(new char[bound]);
-  const std::size_t n = ZSTD_compress(out.get(), bound, raw.data(), raw.size(), level);
+  if (scratch.out_size < bound) {
+    scratch.out.reset(new char[bound]);
+    scratch.out_size = bound;
+  }
+  if (!scratch.cctx) {
+    scratch.cctx.reset(ZSTD_createCCtx());
+    if (!scratch.cctx) throw std::bad_alloc();
+  }
+  const std::size_t n = ZSTD_compressCCtx(scratch.cctx.get(), scratch.out.get(), bound, raw.data(), raw.size(), level);
   if (ZSTD_isError(n)) TS_PANIC(fmt::format("ZSTD_compress failed: {}", ZSTD_getErrorName(n)));
-  c.compressed.assign(out.get(), n);
+  c.compressed.assign(scratch.out.get(), n);
   c.info.compressed_bytes = n;
   c.crc = crc_of(c.compressed.data(), n);
-  return c;
 }
 
 }  // namespace
@@ -286,9 +317,71 @@ struct TraceWriter::Impl {
   uint64_t chunk_first = 0;
   std::vector<RayRecord> rays;
   std::vector<Event> events;
-  // Chunks being compressed (in order) and the ones written.
-  std::deque<std::future<PendingChunk>> jobs;
-  std::vector<TraceChunkInfo> index;
+  std::vector<TraceChunkInfo> index;  // of the chunks written
+  // Compression on the calling thread (threads <= 1).
+  CompressScratch scratch;
+  std::string payload;
+  PendingChunk pending;
+
+  // Chunks being compressed, in file order, by `threads` compressor threads
+  // that live as long as the writer, each with its own CompressScratch; a
+  // written chunk's job (payload and frame buffers) is kept for a later
+  // chunk. So a capture of any length allocates no chunk buffers once its
+  // largest chunk has been seen (a thread per chunk, as std::async gave,
+  // could keep nothing from one chunk to the next).
+  struct Job {
+    std::string payload;
+    PendingChunk out;
+    std::exception_ptr error;
+    bool done = false;
+  };
+  std::deque<std::unique_ptr<Job>> jobs;  // in file order, done or not
+  std::deque<Job*> todo;                  // not started yet
+  std::vector<std::unique_ptr<Job>> spare;  // written: their buffers are reused
+  std::vector<std::thread> pool;
+  std::mutex mu;
+  std::condition_variable cv_todo, cv_done;
+  bool closing = false;
+
+  void compressor() {
+    CompressScratch own;
+    for (;;) {
+      Job* j;
+      {
+        std::unique_lock lk(mu);
+        cv_todo.wait(lk, [&] { return closing || !todo.empty(); });
+        if (closing) return;
+        j = todo.front();
+        todo.pop_front();
+      }
+      std::exception_ptr err;
+      try {
+        compress_payload(j->payload, level, own, j->out);
+      } catch (...) {
+        err = std::current_exception();
+      }
+      {
+        std::lock_guard lk(mu);
+        j->error = err;
+        j->done = true;
+      }
+      cv_done.notify_all();
+    }
+  }
+
+  /// Stops the compressor threads; jobs not started stay in `jobs` undone
+  /// (only after drain(0), or when the writer is abandoned).
+  void stop_pool() {
+    {
+      std::lock_guard lk(mu);
+      closing = true;
+    }
+    cv_todo.notify_all();
+    for (std::thread& t : pool) t.join();
+    pool.clear();
+    todo.clear();
+    closing = false;
+  }
 
   void write(const void* data, std::size_t n) {
     if (n && std::fwrite(data, 1, n, f) != n)
@@ -297,7 +390,7 @@ struct TraceWriter::Impl {
   }
   void write(const std::string& s) { write(s.data(), s.size()); }
 
-  void write_chunk(PendingChunk&& c) {
+  void write_chunk(PendingChunk& c) {
     c.info.file_offset = offset;
     std::string h;
     h.append(kChunkMagic, 4);
@@ -315,9 +408,15 @@ struct TraceWriter::Impl {
 
   void drain(std::size_t keep) {
     while (jobs.size() > keep) {
-      PendingChunk c = jobs.front().get();
+      Job& j = *jobs.front();
+      {
+        std::unique_lock lk(mu);
+        cv_done.wait(lk, [&] { return j.done; });
+      }
+      if (j.error) std::rethrow_exception(j.error);
+      write_chunk(j.out);
+      spare.push_back(std::move(jobs.front()));
       jobs.pop_front();
-      write_chunk(std::move(c));
     }
   }
 
@@ -329,14 +428,28 @@ struct TraceWriter::Impl {
                                   chunk_first, events.size(), kMaxChunkRawBytes));
     const uint64_t count = rays.size();
     if (threads <= 1) {
-      write_chunk(compress_chunk(chunk_first, rays, events, level, header.width));
+      encode_chunk(chunk_first, rays, events, header.width, pending.info, payload);
+      compress_payload(payload, level, scratch, pending);
+      write_chunk(pending);
     } else {
       drain(threads - 1);
-      jobs.push_back(std::async(std::launch::async,
-                                [first = chunk_first, r = std::move(rays), e = std::move(events), lv = level,
-                                 w = header.width]() {
-                                  return compress_chunk(first, r, e, lv, w);
-                                }));
+      std::unique_ptr<Job> j;
+      if (spare.empty()) {
+        j = std::make_unique<Job>();
+      } else {
+        j = std::move(spare.back());
+        spare.pop_back();
+      }
+      j->done = false;
+      j->error = nullptr;
+      encode_chunk(chunk_first, rays, events, header.width, j->out.info, j->payload);
+      Job* raw_job = j.get();
+      {
+        std::lock_guard lk(mu);
+        jobs.push_back(std::move(j));
+        todo.push_back(raw_job);
+      }
+      cv_todo.notify_one();
     }
     chunk_first += count;
     rays.clear();
@@ -383,13 +496,19 @@ TraceWriter::TraceWriter(const std::string& path, const TraceHeader& header, uin
 TraceWriter::~TraceWriter() {
   if (!impl_) return;
   Impl& m = *impl_;
-  for (auto& j : m.jobs)
-    if (j.valid()) j.wait();
+  m.stop_pool();  // jobs running finish, the others are dropped
   if (m.f) std::fclose(m.f);
   if (!m.finished) std::remove(m.tmp.c_str());
 }
 
-void TraceWriter::set_threads(unsigned threads) { impl_->threads = std::max(1u, threads); }
+void TraceWriter::set_threads(unsigned threads) {
+  Impl& m = *impl_;
+  m.drain(0);
+  m.stop_pool();
+  m.threads = std::max(1u, threads);
+  if (m.threads > 1)
+    for (unsigned t = 0; t < m.threads; ++t) m.pool.emplace_back([&m] { m.compressor(); });
+}
 
 void TraceWriter::add_ray(const RayRecord& rec, std::span<const Event> events) {
   Impl& m = *impl_;
