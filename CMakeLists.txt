@@ -60,6 +60,9 @@ if(TRAILSIM_RTL)
     message(STATUS "trailsim: Verilator not found, the RTL units are not built (backtrack.impl=rtl is refused, "
                    "the RTL tests skip); scripts/deps.sh installs it")
   endif()
+else()
+  message(STATUS "trailsim: TRAILSIM_RTL=OFF, the RTL units are not built (backtrack.impl=rtl is refused, "
+                 "the RTL tests skip)")
 endif()
 
 set(TRAILSIM_HAVE_CUDA OFF)

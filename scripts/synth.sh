@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/synth.sh [--out DIR] [--widths "W ..."] [--jobs N]
+# scripts/synth.sh [--out DIR] [--widths "W ..."] [--jobs N] [--blocks "B ..."]
 #
 # Synthesizes the RTL blocks of rtl_model/rtl with Yosys (generic cells:
 # `synth -flatten`, then `stat` and `ltp -noff`) at the trail widths the
@@ -13,7 +13,10 @@
 #                                   whole units at 32 slots (backtrack_unit,
 #                                   hash_unit) and what other hash schemes
 #                                   would cost (*_mix64, *_plain): not summed
-# plus DIR/summary.json and DIR/summary.md over both.
+# plus DIR/summary/summary.json and DIR/summary/summary.md over both (in a
+# folder of their own: `replay --synth DIR` reads every DIR/*.json as a
+# block). --blocks synthesizes only the blocks named (e.g. "backtrack
+# hash_lookup hash_slot", the unit's); the default is every block.
 #
 # Widths: a tree of depth d needs a d-bit trail and a (d+1)-bit key; the
 # depths come from `build/bin/trailsim info --json` on every scene in
@@ -25,13 +28,15 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 OUT="$ROOT/out/synth"
 WIDTHS=""
+BLOCKS=""
 JOBS="$(nproc 2>/dev/null || echo 2)"
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) OUT="$2"; shift 2 ;;
     --widths) WIDTHS="$2"; shift 2 ;;
     --jobs) JOBS="$2"; shift 2 ;;
-    -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --blocks) BLOCKS="$2"; shift 2 ;;
+    -h|--help) sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "synth.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -61,7 +66,12 @@ echo "synth.sh: trail widths $WIDTHS" >&2
 # One job: folder, block, width, top module, parameters ("-": none), sources.
 jobs_file="$OUT/.jobs"
 : > "$jobs_file"
-add() { echo "$*" >> "$jobs_file"; }
+add() {
+  local b="${1#* }"
+  b="${b%% *}"
+  if [ -n "$BLOCKS" ] && [[ " $BLOCKS " != *" $b "* ]]; then return 0; fi
+  echo "$*" >> "$jobs_file"
+}
 for w in $WIDTHS; do
   k=$(( w < 64 ? w + 1 : 64 ))
   add ". backtrack $w bt_step_top TW=$w,KW=$k bt_core.sv synth/bt_step_top.sv"
@@ -78,6 +88,11 @@ add ". hash_slot 0 hash_slot_top - mod_add.sv hash_pipe.sv hash_slot_calc.sv syn
 add "more hash_slot_mix64 0 hash_mod_slot_top - synth/hash_mix64_top.sv"
 add "more hash_slot_plain 0 hash_plain_slot_top - mod_add.sv synth/hash_plain_top.sv"
 add "more stack 0 bt_stack N=8,RW=32 bt_stack.sv"
+[ -s "$jobs_file" ] || {
+  rm -f "$jobs_file"
+  echo "synth.sh: --blocks \"$BLOCKS\" names no block (the blocks are listed in this script)" >&2
+  exit 2
+}
 
 run_one() {
   local dir="$OUT/$1" block="$2" width="$3" top="$4" params="$5"
@@ -112,7 +127,7 @@ run_one() {
 export -f run_one
 export RTL OUT ROOT WIDTHS
 # Niced: synthesis is a background job on a shared machine.
-xargs -P "$JOBS" -L 1 bash -c 'nice -n 19 bash -c "run_one $*"' _ < "$jobs_file"
+xargs -r -P "$JOBS" -L 1 bash -c 'nice -n 19 bash -c "run_one $*"' _ < "$jobs_file"
 rm -f "$jobs_file"
 python3 "$ROOT/scripts/synth_json.py" --summary "$OUT"
-echo "synth.sh: summary in $OUT/summary.md and $OUT/summary.json" >&2
+echo "synth.sh: summary in $OUT/summary/summary.md and $OUT/summary/summary.json" >&2

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Turns a Yosys log of scripts/synth.sh into the block's JSON, and the
-block JSONs of a folder into summary.json and summary.md (README.md,
+block JSONs of a folder into summary/summary.json and .md (README.md,
 "Synthesis"). Standard library only.
 
 Conventions (also in every JSON, key "convention"):
@@ -234,6 +234,8 @@ def block_json(a):
 
 
 def summary(folder):
+    """DIR/summary/summary.json and .md over DIR and DIR/more (a folder of
+    their own: `trailsim replay --synth DIR` reads every DIR/*.json)."""
     rows = []
     for sub in ("", "more"):
         d = os.path.join(folder, sub)
@@ -251,10 +253,12 @@ def summary(folder):
                    "one_cycle_at_1ghz": r["one_cycle_at_1ghz"]}
                   for r in rows],
          "convention": CONVENTION}
-    with open(os.path.join(folder, "summary.json.tmp"), "w") as f:
+    sdir = os.path.join(folder, "summary")
+    os.makedirs(sdir, exist_ok=True)
+    with open(os.path.join(sdir, "summary.json.tmp"), "w") as f:
         json.dump(s, f, indent=1)
         f.write("\n")
-    os.replace(os.path.join(folder, "summary.json.tmp"), os.path.join(folder, "summary.json"))
+    os.replace(os.path.join(sdir, "summary.json.tmp"), os.path.join(sdir, "summary.json"))
     lines = ["| folder | block | width | cells | flip-flops | GE | transistors | depth | path FO4 | 1 GHz, 28 nm | 1 GHz, 45 nm | longest path |",
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---|---|---|"]
     for r in rows:
@@ -266,9 +270,9 @@ def summary(folder):
     lines.append("")
     lines.append("Conventions: " + CONVENTION + " (scripts/synth_json.py). In brackets: the path's delay at that "
                  "node; it fits when it is at most 1 ns less 5 FO4.")
-    with open(os.path.join(folder, "summary.md.tmp"), "w") as f:
+    with open(os.path.join(sdir, "summary.md.tmp"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    os.replace(os.path.join(folder, "summary.md.tmp"), os.path.join(folder, "summary.md"))
+    os.replace(os.path.join(sdir, "summary.md.tmp"), os.path.join(sdir, "summary.md"))
 
 
 def main():
@@ -283,7 +287,7 @@ def main():
     ap.add_argument("--netlist", help="the design as Yosys write_json wrote it (for the path's cell types)")
     ap.add_argument("--width_free", type=int, default=0,
                     help="1: the block does not depend on the trail width (written at every width)")
-    ap.add_argument("--summary", help="folder of block JSONs: write summary.json and summary.md there")
+    ap.add_argument("--summary", help="folder of block JSONs: write summary/summary.json and summary/summary.md there")
     a = ap.parse_args()
     if a.summary:
         summary(a.summary)
