@@ -64,6 +64,41 @@ void finish_ray_options(RayArgs& a) {
   }
 }
 
+namespace {
+
+// A shell word: quoted when it holds anything but plain characters.
+std::string shell_word(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-+=/.,:@") ==
+                        std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+}  // namespace
+
+std::string check_explain_command(const BuildArgs& build, const RayArgs& rays, const MethodConfig& cfg, uint64_t ray) {
+  const BuildArgs b;
+  const RayArgs r;
+  std::string c = "trailsim check " + shell_word(build.scene);
+  if (build.quality != b.quality) c += " --quality " + build.quality;
+  if (build.bvh.max_leaf_size != b.bvh.max_leaf_size) c += fmt::format(" --leaf-size {}", build.bvh.max_leaf_size);
+  if (build.bvh.max_depth != b.bvh.max_depth) c += fmt::format(" --max-depth {}", build.bvh.max_depth);
+  if (build.hash_scheme != b.hash_scheme) c += " --hash " + build.hash_scheme;
+  if (build.hash.d_ratio != b.hash.d_ratio) c += fmt::format(" --hash-ratio {}", build.hash.d_ratio);
+  c += " --rays " + rays.type;
+  c += fmt::format(" --width {} --height {}", rays.opt.width, rays.opt.height);
+  if (rays.opt.spp != r.opt.spp) c += fmt::format(" --spp {}", rays.opt.spp);
+  if (rays.opt.seed != r.opt.seed) c += fmt::format(" --seed {}", rays.opt.seed);
+  if (!rays.camera.empty()) c += " --camera " + shell_word(rays.camera);
+  if (!rays.light.empty()) c += " --light " + shell_word(rays.light);
+  if (rays.opt.light_radius != r.opt.light_radius) c += fmt::format(" --light-radius {}", rays.opt.light_radius);
+  c += " --method " + std::string(method_name(cfg.method));
+  if (cfg.method == Method::Hash) c += " --blocks " + blocks_name(cfg.blocks);
+  return c + fmt::format(" --ray {} --explain", ray);
+}
+
 SceneView Prepared::view() const {
   const HashView h = hash ? hash->view() : HashView{};
   return scene_view(bvh, hash ? &h : nullptr);

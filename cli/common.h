@@ -10,6 +10,7 @@
 
 #include "bvh/bvh.h"
 #include "core/traverse.h"
+#include "golden/golden.h"
 #include "hash/mphf.h"
 #include "rays/rays.h"
 #include "scene/scene.h"
@@ -48,6 +49,11 @@ struct Prepared {
   /// Raw view for the traversal core. Hash fields are empty without a map.
   SceneView view() const;
 };
+
+/// The `trailsim check ... --ray N --explain` command line that explains ray
+/// `ray` of a check run with these options under `cfg`: the same scene, tree,
+/// hash and rays (every option that changes them, when not at its default).
+std::string check_explain_command(const BuildArgs& build, const RayArgs& rays, const MethodConfig& cfg, uint64_t ray);
 
 /// Loads, builds and hashes; progress on stderr when `progress`.
 Prepared prepare(BuildArgs& args, bool progress);

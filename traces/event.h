@@ -59,6 +59,7 @@ struct RecordingHooks {
   TS_HD void box_test(NodeRef r, bool h0, bool h1) {
     put(EventKind::BoxTest, static_cast<uint8_t>((h0 ? 1 : 0) | (h1 ? 2 : 0)), 0, r, 0);
   }
+  TS_HD void box_intervals(NodeRef, float, float, float, float) {}  // intervals are not traced
   TS_HD void descend(NodeRef to, int child, bool postponed) {
     put(EventKind::Descend, static_cast<uint8_t>(child | (postponed ? 2 : 0)), 0, to, 0);
   }

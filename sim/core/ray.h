@@ -95,11 +95,35 @@ TS_HD TS_INLINE bool box_test(const RayPre& p, const Aabb& b, float tmax, float*
   return n <= *tfar;
 }
 
+/// Why a triangle test ended as it did (TriTestDetail::outcome).
+enum TriOutcome : uint8_t {
+  kTriHit = 0,
+  kTriOutsideEdge = 1,  ///< the edge functions U, V, W have mixed signs
+  kTriEdgeOnPlane = 2,  ///< U + V + W == 0: the ray lies in the triangle's plane, or a zero-area triangle
+  kTriParallel = 3,     ///< the double recomputation of t found the ray parallel to the plane
+  kTriOutOfRange = 4,   ///< t outside [tmin, tmax)
+};
+
+/// What one triangle test computed, step by step, for the ray explainer.
+/// tri_test fills it when given one; the traversal passes none, and the
+/// stores compile away.
+struct TriTestDetail {
+  float ax, ay, bx, by, cx, cy;  ///< vertices in the ray's sheared frame (origin moved to 0, ray along +z)
+  float u0, v0, w0;              ///< edge functions U, V, W as first computed in float
+  bool double_edges;             ///< one of them was exactly zero: all three recomputed in double
+  float u, v, w;                 ///< the edge functions the inside decision used
+  float det, T;                  ///< U + V + W, and the scaled distance U Az + V Bz + W Cz
+  bool t_in_double;              ///< t recomputed in double from the plane (terms of T cancel)
+  float t;                       ///< the distance, when the test got that far (else NaN)
+  TriOutcome outcome;
+};
+
 /// Watertight ray-triangle test. On a hit with tmin <= t < tmax writes t, u, v.
 /// Falls back to double precision on an edge (U, V or W exactly zero), as the
-/// paper prescribes, so that neighbouring triangles leave no crack.
+/// paper prescribes, so that neighbouring triangles leave no crack. `detail`,
+/// when given, receives every intermediate value (TriTestDetail).
 TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float* t_out, float* u_out,
-                              float* v_out) {
+                              float* v_out, TriTestDetail* detail = nullptr) {
   const Vec3 A = tri.v0 - p.org, B = tri.v1 - p.org, C = tri.v2 - p.org;
   const float Ax = A[p.kx] - p.sx * A[p.kz], Ay = A[p.ky] - p.sy * A[p.kz];
   const float Bx = B[p.kx] - p.sx * B[p.kz], By = B[p.ky] - p.sy * B[p.kz];
@@ -107,18 +131,35 @@ TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float
   float U = Cx * By - Cy * Bx;
   float V = Ax * Cy - Ay * Cx;
   float W = Bx * Ay - By * Ax;
+  if (detail) {
+    *detail = TriTestDetail{Ax, Ay, Bx, By, Cx, Cy, U, V, W, false, U, V, W, 0.0f, 0.0f, false, NAN, kTriHit};
+  }
   if (U == 0.0f || V == 0.0f || W == 0.0f) {
     U = static_cast<float>(static_cast<double>(Cx) * By - static_cast<double>(Cy) * Bx);
     V = static_cast<float>(static_cast<double>(Ax) * Cy - static_cast<double>(Ay) * Cx);
     W = static_cast<float>(static_cast<double>(Bx) * Ay - static_cast<double>(By) * Ax);
+    if (detail) {
+      detail->double_edges = true;
+      detail->u = U;
+      detail->v = V;
+      detail->w = W;
+    }
   }
-  if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
+  if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) {
+    if (detail) detail->outcome = kTriOutsideEdge;
+    return false;
+  }
   const float det = U + V + W;
-  if (det == 0.0f) return false;
+  if (detail) detail->det = det;
+  if (det == 0.0f) {
+    if (detail) detail->outcome = kTriEdgeOnPlane;
+    return false;
+  }
   const float Az = p.sz * A[p.kz], Bz = p.sz * B[p.kz], Cz = p.sz * C[p.kz];
   const float T = U * Az + V * Bz + W * Cz;
   const float inv_det = 1.0f / det;
   float t = T * inv_det;
+  if (detail) detail->T = T;
   // T sums terms of one sign when the whole triangle lies ahead of the
   // origin. When it straddles the origin's plane (a big floor triangle seen
   // from close by, a secondary ray leaving it), the terms cancel: float t
@@ -140,10 +181,18 @@ TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float
     const double d1 = p.kx == 1 ? dx : (p.ky == 1 ? dy : dz);
     const double d2 = p.kx == 2 ? dx : (p.ky == 2 ? dy : dz);
     const double den = nx * d0 + ny * d1 + nz * d2;
-    if (den == 0.0) return false;
+    if (detail) detail->t_in_double = true;
+    if (den == 0.0) {
+      if (detail) detail->outcome = kTriParallel;
+      return false;
+    }
     t = static_cast<float>((nx * ox + ny * oy + nz * oz) / den);
   }
-  if (!(t >= p.tmin && t < tmax)) return false;
+  if (detail) detail->t = t;
+  if (!(t >= p.tmin && t < tmax)) {
+    if (detail) detail->outcome = kTriOutOfRange;
+    return false;
+  }
   *t_out = t;
   *u_out = V * inv_det;
   *v_out = W * inv_det;

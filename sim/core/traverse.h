@@ -74,6 +74,11 @@ struct NullHooks {
   TS_HD void node_fetch(NodeRef, uint64_t /*key*/) {}
   /// The two child boxes were tested; hit0/hit1 their outcomes.
   TS_HD void box_test(NodeRef, bool /*hit0*/, bool /*hit1*/) {}
+  /// Right after box_test: each child box's entry and exit distance as the
+  /// slab test computed them (exit already clamped to the closest hit so far);
+  /// a box is hit when near <= far. For the ray explainer; recorders that keep
+  /// only the hit bits leave it empty.
+  TS_HD void box_intervals(NodeRef, float /*near0*/, float /*far0*/, float /*near1*/, float /*far1*/) {}
   /// Descent into child `child` (0 left, 1 right) of the last fetched node;
   /// `postponed` when the other child was hit too and goes on the trail/stack.
   TS_HD void descend(NodeRef /*to*/, int /*child*/, bool /*postponed*/) {}
@@ -179,6 +184,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
         hooks.node_fetch(node, key);
         const detail::BoxPair b = detail::test_children(p, nd, tmax);
         hooks.box_test(node, b.hit0, b.hit1);
+        hooks.box_intervals(node, b.n0, b.f0, b.n1, b.f1);
         if (b.hit0 || b.hit1) {
           int near = b.hit0 ? 0 : 1;
           const bool both = b.hit0 && b.hit1;
@@ -260,6 +266,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
       pad_gu = nd.grand_uncle;
       const detail::BoxPair b = detail::test_children(p, nd, tmax);
       hooks.box_test(node, b.hit0, b.hit1);
+      hooks.box_intervals(node, b.n0, b.f0, b.n1, b.f1);
       if (b.hit0 || b.hit1) {
         const bool both = b.hit0 && b.hit1;
         int near = b.hit0 ? 0 : 1;

@@ -229,6 +229,63 @@ bool hits_in_double(const Scene& scene, uint32_t prim, const Ray& r, double* t_o
 
 }  // namespace
 
+RayVerdict judge_ray(const Scene& scene, const Ray& ray, bool shadow, const Hit& h, const RefHit& rf) {
+  RayVerdict out;
+  std::string why;
+  if (h.status != kStatusOk) {
+    why = fmt::format("traversal status {}", h.status);
+  } else if (shadow) {
+    if (h.hit() != rf.occluded) why = fmt::format("occluded {} but Embree says {}", h.hit(), rf.occluded);
+  } else if (h.hit() != (rf.prim != kNoHit)) {
+    why = h.hit() ? fmt::format("hit prim {} t {} but Embree misses", h.prim, h.t)
+                  : fmt::format("miss but Embree hits prim {} t {}", rf.prim, rf.t);
+  } else if (h.hit()) {
+    if (!t_close(h.t, rf.t))
+      why = fmt::format("t {} (prim {}) but Embree t {} (prim {})", h.t, h.prim, rf.t, rf.prim);
+    else if (h.prim != rf.prim && !on_triangle(scene, rf.prim, ray, h.t)) {
+      double t_ours = 0, t_embree = 0;
+      if (hits_in_double(scene, h.prim, ray, &t_ours) && hits_in_double(scene, rf.prim, ray, &t_embree) &&
+          // Ours not farther than Embree's (a few float ulps): a closer
+          // surface we skipped would be a traversal bug, never a tie.
+          t_ours <= t_embree + 1e-6 * std::max(1.0, std::fabs(t_embree)) &&
+          std::fabs(t_ours - t_embree) <= kCheckTolerance * std::max(1.0, std::fabs(t_embree)) &&
+          std::fabs(t_ours - double(h.t)) <= kCheckTolerance * std::max(1.0, t_ours)) {
+        out.kind = VerdictKind::Tie;
+        out.why = fmt::format("prim {} (t {}) and Embree's prim {} (t {}): in double both are hit, at t {:.9g} and {:.9g}",
+                              h.prim, h.t, rf.prim, rf.t, t_ours, t_embree);
+        return out;
+      }
+      why = fmt::format("prim {} but Embree prim {} (t {})", h.prim, rf.prim, rf.t);
+    }
+  }
+  if (why.empty()) return out;
+  // A closer hit than Embree's (or one where Embree has none) that exact
+  // arithmetic confirms: the hit point lies on our triangle, in double,
+  // within 1e-6 of its longest edge. Embree let the ray through at an
+  // edge; counted apart, with the ray, never silently.
+  // Likewise when Embree names a triangle the ray misses in double
+  // while ours is hit in double at our t (Embree's test let an edge of
+  // the neighbour through).
+  // Only for a finished traversal: a status error is ours, whatever
+  // Embree did.
+  const bool judge = !shadow && h.hit() && h.status == kStatusOk;
+  double t_d = 0, t_ref = 0;
+  const bool ours_in_double = judge && hits_in_double(scene, h.prim, ray, &t_d) &&
+                              std::fabs(t_d - double(h.t)) <= kCheckTolerance * std::max(1.0, t_d);
+  const bool embree_not_hit = ours_in_double && rf.prim != kNoHit && !hits_in_double(scene, rf.prim, ray, &t_ref);
+  if (judge && (((rf.prim == kNoHit || h.t < rf.t) && on_triangle(scene, h.prim, ray, h.t, 1e-6)) ||
+                (ours_in_double && embree_not_hit && t_close(h.t, rf.t)))) {
+    out.kind = VerdictKind::EmbreeWrong;
+    out.why = ours_in_double && embree_not_hit
+                  ? fmt::format("{} (in double the ray misses Embree's triangle and hits ours at t {:.9g})", why, t_d)
+                  : fmt::format("{} (exact arithmetic confirms ours)", why);
+    return out;
+  }
+  out.kind = VerdictKind::Mismatch;
+  out.why = why;
+  return out;
+}
+
 CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view, const RayBatch& batch,
                       const std::vector<RefHit>& ref, const MethodConfig& cfg, unsigned threads) {
   CheckResult res;
@@ -240,6 +297,7 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
     CountingHooks hooks;
     uint64_t mismatches = 0, reference_misses = 0, ties = 0;
     std::vector<std::string> examples, reference_examples, tie_examples;
+    std::vector<uint64_t> example_rays;
   };
   std::vector<Part> parts(threads);
   const auto t0 = std::chrono::steady_clock::now();
@@ -249,68 +307,24 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
     for (std::size_t i = b; i < e; ++i) {
       const Hit h = trace_one(view, batch, i, cfg, part.hooks);
       part.hooks.end_ray();
-      std::string why;
-      const RefHit& rf = ref[i];
-      if (h.status != kStatusOk) {
-        why = fmt::format("traversal status {}", h.status);
-      } else if (shadow) {
-        if (h.hit() != rf.occluded)
-          why = fmt::format("occluded {} but Embree says {}", h.hit(), rf.occluded);
-      } else if (h.hit() != (rf.prim != kNoHit)) {
-        why = h.hit() ? fmt::format("hit prim {} t {} but Embree misses", h.prim, h.t)
-                      : fmt::format("miss but Embree hits prim {} t {}", rf.prim, rf.t);
-      } else if (h.hit()) {
-        if (!t_close(h.t, rf.t))
-          why = fmt::format("t {} (prim {}) but Embree t {} (prim {})", h.t, h.prim, rf.t, rf.prim);
-        else if (h.prim != rf.prim && !on_triangle(scene, rf.prim, batch.rays[i], h.t)) {
-          double t_ours = 0, t_embree = 0;
-          if (hits_in_double(scene, h.prim, batch.rays[i], &t_ours) &&
-              hits_in_double(scene, rf.prim, batch.rays[i], &t_embree) &&
-              // Ours not farther than Embree's (a few float ulps): a closer
-              // surface we skipped would be a traversal bug, never a tie.
-              t_ours <= t_embree + 1e-6 * std::max(1.0, std::fabs(t_embree)) &&
-              std::fabs(t_ours - t_embree) <= kCheckTolerance * std::max(1.0, std::fabs(t_embree)) &&
-              std::fabs(t_ours - double(h.t)) <= kCheckTolerance * std::max(1.0, t_ours)) {
-            ++part.ties;
-            if (part.tie_examples.size() < 5)
-              part.tie_examples.push_back(fmt::format(
-                  "ray {}: prim {} (t {}) and Embree's prim {} (t {}): in double both are hit, at t {:.9g} and {:.9g}",
-                  i, h.prim, h.t, rf.prim, rf.t, t_ours, t_embree));
-          } else {
-            why = fmt::format("prim {} but Embree prim {} (t {})", h.prim, rf.prim, rf.t);
+      const RayVerdict v = judge_ray(scene, batch.rays[i], shadow, h, ref[i]);
+      switch (v.kind) {
+        case VerdictKind::Agree: break;
+        case VerdictKind::Tie:
+          ++part.ties;
+          if (part.tie_examples.size() < 5) part.tie_examples.push_back(fmt::format("ray {}: {}", i, v.why));
+          break;
+        case VerdictKind::EmbreeWrong:
+          ++part.reference_misses;
+          if (part.reference_examples.size() < 5) part.reference_examples.push_back(fmt::format("ray {}: {}", i, v.why));
+          break;
+        case VerdictKind::Mismatch:
+          ++part.mismatches;
+          if (part.examples.size() < 5) {
+            part.examples.push_back(fmt::format("ray {}: {}", i, v.why));
+            part.example_rays.push_back(i);
           }
-        }
-      }
-      // A closer hit than Embree's (or one where Embree has none) that exact
-      // arithmetic confirms: the hit point lies on our triangle, in double,
-      // within 1e-6 of its longest edge. Embree let the ray through at an
-      // edge; counted apart, with the ray, never silently.
-      // Likewise when Embree names a triangle the ray misses in double
-      // while ours is hit in double at our t (Embree's test let an edge of
-      // the neighbour through).
-      // Only for a finished traversal: a status error is ours, whatever
-      // Embree did.
-      const bool judge = !why.empty() && !shadow && h.hit() && h.status == kStatusOk;
-      double t_d = 0, t_ref = 0;
-      const bool ours_in_double = judge && hits_in_double(scene, h.prim, batch.rays[i], &t_d) &&
-                                  std::fabs(t_d - double(h.t)) <= kCheckTolerance * std::max(1.0, t_d);
-      const bool embree_not_hit =
-          ours_in_double && rf.prim != kNoHit && !hits_in_double(scene, rf.prim, batch.rays[i], &t_ref);
-      if (judge &&
-          (((rf.prim == kNoHit || h.t < rf.t) && on_triangle(scene, h.prim, batch.rays[i], h.t, 1e-6)) ||
-           (ours_in_double && embree_not_hit && t_close(h.t, rf.t)))) {
-        ++part.reference_misses;
-        if (part.reference_examples.size() < 5)
-          part.reference_examples.push_back(
-              ours_in_double && embree_not_hit
-                  ? fmt::format("ray {}: {} (in double the ray misses Embree's triangle and hits ours at t {:.9g})", i,
-                                why, t_d)
-                  : fmt::format("ray {}: {} (exact arithmetic confirms ours)", i, why));
-        why.clear();
-      }
-      if (!why.empty()) {
-        ++part.mismatches;
-        if (part.examples.size() < 5) part.examples.push_back(fmt::format("ray {}: {}", i, why));
+          break;
       }
     }
   });
@@ -324,8 +338,11 @@ CheckResult run_check(const Scene& scene, const Bvh& bvh, const SceneView& view,
       if (res.tie_examples.size() < 5) res.tie_examples.push_back(e);
     for (auto& e : part.reference_examples)
       if (res.reference_examples.size() < 5) res.reference_examples.push_back(e);
-    for (auto& e : part.examples)
-      if (res.examples.size() < 5) res.examples.push_back(e);
+    for (std::size_t k = 0; k < part.examples.size(); ++k)
+      if (res.examples.size() < 5) {
+        res.examples.push_back(part.examples[k]);
+        res.example_rays.push_back(part.example_rays[k]);
+      }
   }
   res.rays = batch.rays.size();
   const uint32_t addr = address_bits(bvh.nodes.size(), bvh.leaves.size());

@@ -48,11 +48,28 @@ struct MethodConfig {
 /// each of the 32 subsets of its building blocks.
 std::vector<MethodConfig> all_method_configs();
 
+/// How one ray's result compares with Embree's (judge_ray).
+enum class VerdictKind : uint8_t {
+  Agree,        ///< same answer
+  Mismatch,     ///< ours is wrong, or nothing shows that it is right
+  EmbreeWrong,  ///< the answers differ and exact arithmetic shows Embree's is the wrong one
+  Tie,          ///< another triangle at the same distance, and both hold the hit point
+};
+struct RayVerdict {
+  VerdictKind kind = VerdictKind::Agree;
+  std::string why;  ///< in words, for every kind but Agree
+};
+
+/// Compares our result `h` for `ray` with Embree's `rf` (any-hit rays compare
+/// occlusion only). `scene` holds the source triangles.
+RayVerdict judge_ray(const Scene& scene, const Ray& ray, bool any_hit, const Hit& h, const RefHit& rf);
+
 struct CheckResult {
   MethodConfig config;
   uint64_t rays = 0;
   uint64_t mismatches = 0;
   std::vector<std::string> examples;  ///< first few mismatches in words
+  std::vector<uint64_t> example_rays; ///< the batch index of each of them (for `check --ray N --explain`)
   /// Rays where we hit closer than Embree (or Embree missed) and exact
   /// arithmetic confirms our hit: Embree's edge imprecision, not a mismatch.
   uint64_t reference_misses = 0;
