@@ -109,7 +109,7 @@ TEST(Explain, SaysWhereTheTraversalLeftAFartherTriangleBehind) {
     uint32_t farther = kNoHit;
     for (const Tri& t : b.bvh.tris) {
       float tt, u, w;
-      if (t.prim != h.prim && tri_test(pre, t, INFINITY, &tt, &u, &w) && tt > h.t * 1.01f) farther = t.prim;
+      if (t.prim != h.prim && tri_test(pre, batch.rays[i], t, INFINITY, &tt, &u, &w) && tt > h.t * 1.01f) farther = t.prim;
     }
     if (farther == kNoHit) continue;
     const Explanation e = explain_ray(b.scene, b.bvh, v, batch, i, {Method::Stack, 0}, ref, farther);

@@ -248,12 +248,12 @@ TEST(EmbreeCheckProcedural, ZeroMismatchesEveryMethodAndBlock) {
 }
 
 // Dragon's primary ray 431864 at 1024x768: Embree names prim 417071 at
-// t 0.3026315, which in double the ray misses; ours (422941) is hit in double
-// at the same t. The check must count it as Embree's confirmed error, say
-// why, and not as a mismatch; and the same ray with Embree's answer
-// pretended to be at a clearly smaller t must stay a mismatch (the rule may
-// not hide a closer surface we skipped).
-TEST(EmbreeCheckConfirmed, EmbreeTriangleMissedInDoubleIsEmbreesError) {
+// t 0.3026315, a triangle the ray misses in exact arithmetic; ours (422941)
+// is hit exactly at that t. The check must count it as Embree's error, say
+// why, and not as a mismatch; and with our answer replaced by a triangle the
+// ray hits exactly but farther, it must be a mismatch (the rule may not hide
+// a closer surface we skipped).
+TEST(EmbreeCheckConfirmed, EmbreeTriangleMissedExactlyIsEmbreesError) {
   TS_REQUIRE_SHARED_SCENES();
   const auto& b = test::built(test::shared_scene("dragon.glb"));
   const SceneView v = b.view();
@@ -279,12 +279,25 @@ TEST(EmbreeCheckConfirmed, EmbreeTriangleMissedInDoubleIsEmbreesError) {
                  << "), so the rule is not exercised";
   EXPECT_EQ(r.mismatches, 0u) << (r.examples.empty() ? "" : r.examples[0]);
   ASSERT_EQ(r.reference_misses, 1u);
-  EXPECT_NE(r.reference_examples.at(0).find("misses Embree's triangle"), std::string::npos)
+  EXPECT_NE(r.reference_examples.at(0).find("is missed in exact arithmetic"), std::string::npos)
       << r.reference_examples.at(0);
-  // Embree's prim at a clearly closer t: a closer surface, never excused.
-  expect[0].t *= 0.99f;
-  const CheckResult closer = run_check(b.scene, b.bvh, v, one, expect, hash, 1);
-  EXPECT_EQ(closer.mismatches, 1u);
+  // Ours replaced by a farther triangle on the same ray: never excused.
+  NullHooks none;
+  const Hit ours = trace_one(v, one, 0, hash, none);
+  const Ray& ray = one.rays[0];
+  const RayPre pre = precompute(ray);
+  Hit farther;
+  for (const Tri& t : b.bvh.tris) {
+    float tt, uu, vv;
+    if (t.prim != ours.prim && tri_test(pre, ray, t, INFINITY, &tt, &uu, &vv) && tt > ours.t * 1.001f) {
+      farther.prim = t.prim;
+      farther.t = tt;
+      break;
+    }
+  }
+  ASSERT_NE(farther.prim, kNoHit) << "the ray crosses the dragon: there is a farther triangle";
+  const RayVerdict w = judge_ray(b.scene, ray, false, farther, expect[0]);
+  EXPECT_EQ(w.kind, VerdictKind::Mismatch) << w.why;
 }
 
 TEST(Rays, DeterministicAndSecondaryCountsAddUp) {
@@ -324,7 +337,7 @@ TEST(Resume, PauseAndResumeWithTheSameRayFindsEveryHit) {
     const RayPre pre = precompute(r);
     for (const Tri& t : b.bvh.tris) {
       float tt, u, vv;
-      if (tri_test(pre, t, INFINITY, &tt, &u, &vv)) brute.push_back(t.prim);
+      if (tri_test(pre, r, t, INFINITY, &tt, &u, &vv)) brute.push_back(t.prim);
     }
     std::vector<uint32_t> found;
     TraversalParams p;

@@ -100,7 +100,7 @@ enum TriOutcome : uint8_t {
   kTriHit = 0,
   kTriOutsideEdge = 1,  ///< the edge functions U, V, W have mixed signs
   kTriEdgeOnPlane = 2,  ///< U + V + W == 0: the ray lies in the triangle's plane, or a zero-area triangle
-  kTriParallel = 3,     ///< the double recomputation of t found the ray parallel to the plane
+  kTriParallel = 3,     ///< the ray is parallel to the plane (n . dir == 0 in double)
   kTriOutOfRange = 4,   ///< t outside [tmin, tmax)
 };
 
@@ -112,18 +112,29 @@ struct TriTestDetail {
   float u0, v0, w0;              ///< edge functions U, V, W as first computed in float
   bool double_edges;             ///< one of them was exactly zero: all three recomputed in double
   float u, v, w;                 ///< the edge functions the inside decision used
-  float det, T;                  ///< U + V + W, and the scaled distance U Az + V Bz + W Cz
-  bool t_in_double;              ///< t recomputed in double from the plane (terms of T cancel)
+  float det;                     ///< U + V + W (the barycentrics are V / det and W / det)
+  float num, den;                ///< t = num / den = (n . (v0 - org)) / (n . dir), n = (v1 - v0) x (v2 - v0)
+  bool t_in_double;              ///< t recomputed in double (the terms of num cancel, or den is 0 in float)
   float t;                       ///< the distance, when the test got that far (else NaN)
   TriOutcome outcome;
 };
 
 /// Watertight ray-triangle test. On a hit with tmin <= t < tmax writes t, u, v.
 /// Falls back to double precision on an edge (U, V or W exactly zero), as the
-/// paper prescribes, so that neighbouring triangles leave no crack. `detail`,
-/// when given, receives every intermediate value (TriTestDetail).
-TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float* t_out, float* u_out,
-                              float* v_out, TriTestDetail* detail = nullptr) {
+/// paper prescribes, so that neighbouring triangles leave no crack. `ray` is
+/// the ray `p` was made from; `detail`, when given, receives every
+/// intermediate value (TriTestDetail).
+///
+/// The distance comes from the plane equation, t = (n . (v0 - org)) /
+/// (n . dir) with n from the triangle's own edges, not from the sheared
+/// vertices as in the paper: those carry the rounding of moving each vertex
+/// to a far origin (about 1e-4 at 1000 units), which for a triangle a
+/// thousandth of that size made t wrong by up to 0.5% (measured against
+/// exact t on random small triangles), enough to take the back face of a thin
+/// tube for its front. The edges, n and v0 - org round relative to their own
+/// size, so t is good to a few ulps unless the ray grazes the plane.
+TS_HD TS_INLINE bool tri_test(const RayPre& p, const Ray& ray, const Tri& tri, float tmax, float* t_out,
+                              float* u_out, float* v_out, TriTestDetail* detail = nullptr) {
   const Vec3 A = tri.v0 - p.org, B = tri.v1 - p.org, C = tri.v2 - p.org;
   const float Ax = A[p.kx] - p.sx * A[p.kz], Ay = A[p.ky] - p.sy * A[p.kz];
   const float Bx = B[p.kx] - p.sx * B[p.kz], By = B[p.ky] - p.sy * B[p.kz];
@@ -132,7 +143,7 @@ TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float
   float V = Ax * Cy - Ay * Cx;
   float W = Bx * Ay - By * Ax;
   if (detail) {
-    *detail = TriTestDetail{Ax, Ay, Bx, By, Cx, Cy, U, V, W, false, U, V, W, 0.0f, 0.0f, false, NAN, kTriHit};
+    *detail = TriTestDetail{Ax, Ay, Bx, By, Cx, Cy, U, V, W, false, U, V, W, 0.0f, 0.0f, 0.0f, false, NAN, kTriHit};
   }
   if (U == 0.0f || V == 0.0f || W == 0.0f) {
     U = static_cast<float>(static_cast<double>(Cx) * By - static_cast<double>(Cy) * Bx);
@@ -155,38 +166,34 @@ TS_HD TS_INLINE bool tri_test(const RayPre& p, const Tri& tri, float tmax, float
     if (detail) detail->outcome = kTriEdgeOnPlane;
     return false;
   }
-  const float Az = p.sz * A[p.kz], Bz = p.sz * B[p.kz], Cz = p.sz * C[p.kz];
-  const float T = U * Az + V * Bz + W * Cz;
   const float inv_det = 1.0f / det;
-  float t = T * inv_det;
-  if (detail) detail->T = T;
-  // T sums terms of one sign when the whole triangle lies ahead of the
+  const Vec3 n = cross(tri.v1 - tri.v0, tri.v2 - tri.v0);
+  const float num = dot(n, A), den = dot(n, ray.dir);
+  float t = num / den;
+  if (detail) {
+    detail->num = num;
+    detail->den = den;
+  }
+  // num sums terms of one sign when the whole triangle lies ahead of the
   // origin. When it straddles the origin's plane (a big floor triangle seen
-  // from close by, a secondary ray leaving it), the terms cancel: float t
-  // is then off by up to 1e-3 relative, and a hit just behind the origin can
-  // even come out positive. In that case t is recomputed in double from the
-  // plane equation; the inside test above is unchanged, so watertightness
-  // holds, and host and device take the same branch.
-  const float t_sum = fabsf(U * Az) + fabsf(V * Bz) + fabsf(W * Cz);
-  if (fabsf(T) < 0.5f * t_sum) {
+  // from close by, a secondary ray leaving it), the terms cancel and a hit
+  // just behind the origin can come out positive; den can round to 0 for a
+  // ray grazing the plane. In those cases t is recomputed in double; the
+  // inside test above is unchanged, so watertightness holds, and host and
+  // device take the same branch.
+  const float n_sum = fabsf(n.x * A.x) + fabsf(n.y * A.y) + fabsf(n.z * A.z);
+  if (fabsf(num) < 0.5f * n_sum || den == 0.0f) {
     const double e1x = double(tri.v1.x) - tri.v0.x, e1y = double(tri.v1.y) - tri.v0.y, e1z = double(tri.v1.z) - tri.v0.z;
     const double e2x = double(tri.v2.x) - tri.v0.x, e2y = double(tri.v2.y) - tri.v0.y, e2z = double(tri.v2.z) - tri.v0.z;
     const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
-    const double ox = double(tri.v0.x) - p.org.x, oy = double(tri.v0.y) - p.org.y, oz = double(tri.v0.z) - p.org.z;
-    // dir is recovered from the shear constants: dir[kz] = 1/sz,
-    // dir[kx] = sx/sz, dir[ky] = sy/sz. Selects, not an indexed array, so
-    // the device keeps them in registers (no local memory).
-    const double dz = 1.0 / double(p.sz), dx = double(p.sx) * dz, dy = double(p.sy) * dz;
-    const double d0 = p.kx == 0 ? dx : (p.ky == 0 ? dy : dz);
-    const double d1 = p.kx == 1 ? dx : (p.ky == 1 ? dy : dz);
-    const double d2 = p.kx == 2 ? dx : (p.ky == 2 ? dy : dz);
-    const double den = nx * d0 + ny * d1 + nz * d2;
+    const double ox = double(tri.v0.x) - ray.org.x, oy = double(tri.v0.y) - ray.org.y, oz = double(tri.v0.z) - ray.org.z;
+    const double dd = nx * ray.dir.x + ny * ray.dir.y + nz * ray.dir.z;
     if (detail) detail->t_in_double = true;
-    if (den == 0.0) {
+    if (dd == 0.0) {
       if (detail) detail->outcome = kTriParallel;
       return false;
     }
-    t = static_cast<float>((nx * ox + ny * oy + nz * oz) / den);
+    t = static_cast<float>((nx * ox + ny * oy + nz * oz) / dd);
   }
   if (detail) detail->t = t;
   if (!(t >= p.tmin && t < tmax)) {

@@ -127,13 +127,13 @@ TS_HD TS_INLINE BoxPair test_children(const RayPre& p, const Node& nd, float tma
 /// Tests the triangles of a leaf from `from` on; returns true when any-hit
 /// should stop. Updates hit and tmax.
 template <class H>
-TS_HD TS_INLINE bool leaf_tris(const SceneView& s, const RayPre& p, const Leaf& lf, uint32_t from, NodeRef ref,
-                               uint64_t key, bool any_hit, Hit& hit, float& tmax, H& hooks, bool& found,
+TS_HD TS_INLINE bool leaf_tris(const SceneView& s, const Ray& ray, const RayPre& p, const Leaf& lf, uint32_t from,
+                               NodeRef ref, uint64_t key, bool any_hit, Hit& hit, float& tmax, H& hooks, bool& found,
                                uint32_t& stop_at) {
   for (uint32_t i = from; i < lf.count; ++i) {
     const uint32_t ti = lf.first + i;
     float t, u, v;
-    const bool h = tri_test(p, s.tris[ti], tmax, &t, &u, &v);
+    const bool h = tri_test(p, ray, s.tris[ti], tmax, &t, &u, &v);
     hooks.tri_test(ti, h);
     if (h) {
       tmax = t;
@@ -214,7 +214,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
         hooks.leaf(node, lf.first, lf.count);
         bool found = false;
         uint32_t stop_at = 0;
-        if (detail::leaf_tris(s, p, lf, 0, node, key, any_hit, hit, tmax, hooks, found, stop_at)) return hit;
+        if (detail::leaf_tris(s, ray, p, lf, 0, node, key, any_hit, hit, tmax, hooks, found, stop_at)) return hit;
       }
       if (sp == 0) return hit;
       node = stack[--sp];
@@ -301,7 +301,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
       if (first_tri == 0) hooks.leaf(node, lf.first, lf.count);
       bool found = false;
       uint32_t stop_at = 0;
-      const bool stop = detail::leaf_tris(s, p, lf, first_tri, node, key, any_hit, hit, tmax, hooks, found, stop_at);
+      const bool stop = detail::leaf_tris(s, ray, p, lf, first_tri, node, key, any_hit, hit, tmax, hooks, found, stop_at);
       first_tri = 0;
       if (stop) {
         if (pause) {

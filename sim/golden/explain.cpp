@@ -7,6 +7,7 @@
 #include <map>
 
 #include "core/error.h"
+#include "golden/exact.h"
 
 namespace ts {
 
@@ -20,6 +21,7 @@ struct ExplainHooks : NullHooks {
   static constexpr bool kTracksKeys = true;
   const SceneView* view = nullptr;
   RayPre pre{};
+  Ray ray{};
   std::vector<ExplainStep>* steps = nullptr;
   float tmax = INFINITY;
   uint64_t key = 1;
@@ -68,7 +70,7 @@ struct ExplainHooks : NullHooks {
     s.prim = view->tris[ti].prim;
     s.tri_hit = hit;
     float t, u, v;
-    ts::tri_test(pre, view->tris[ti], INFINITY, &t, &u, &v, &s.detail);
+    ts::tri_test(pre, ray, view->tris[ti], INFINITY, &t, &u, &v, &s.detail);
     if (hit) tmax = s.detail.t;
   }
   void backtrack(uint32_t d, Source src, NodeRef target, uint64_t k) {
@@ -106,7 +108,7 @@ TriExplain explain_tri(const Scene& scene, const RayPre& pre, const Ray& r, uint
   tri.v2 = x.v[2];
   tri.prim = prim;
   float t, u, v;
-  x.f_hit = tri_test(pre, tri, r.tmax, &t, &u, &v, &x.f);
+  x.f_hit = tri_test(pre, r, tri, r.tmax, &t, &u, &v, &x.f);
   // The same question in double from the float inputs: the sign of
   // d . ((q - o) x (r - o)) for each edge (q, r), and the plane's t.
   auto sub = [&](Vec3 a) {
@@ -128,6 +130,10 @@ TriExplain explain_tri(const Scene& scene, const RayPre& pre, const Ray& r, uint
   const double den = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
   x.t_double = den == 0 ? NAN : (n[0] * A[0] + n[1] * A[1] + n[2] * A[2]) / den;
   x.hit_double = x.hit_double && x.t_double >= r.tmin && x.t_double < r.tmax;
+  const exact::RayTriangle ex = exact::ray_triangle(r, x.v[0], x.v[1], x.v[2]);
+  for (int k = 0; k < 3; ++k) x.exact_edge[k] = ex.edge[k];
+  x.exact_hit = ex.hit;
+  x.exact_t = ex.parallel ? NAN : ex.t_approx;
   return x;
 }
 
@@ -227,6 +233,7 @@ Explanation explain_ray(const Scene& scene, const Bvh& bvh, const SceneView& vie
   ExplainHooks hooks;
   hooks.view = &view;
   hooks.pre = precompute(e.ray);
+  hooks.ray = e.ray;
   hooks.steps = &e.steps;
   if (cfg.method == Method::Hash && (cfg.blocks & kBlockResume) && i < batch.resume.size() && batch.resume[i].valid) {
     hooks.key = batch.resume[i].key;
@@ -417,12 +424,15 @@ std::string explanation_text(const Explanation& e) {
       line(fmt::format("    an edge function was 0: recomputed in double: U {}  V {}  W {}", float_both(f.u),
                        float_both(f.v), float_both(f.w)));
     if (f.outcome != kTriOutsideEdge)
-      line(fmt::format("    det {}  T {}  t {}{}", float_both(f.det), float_both(f.T), float_both(f.t),
-                       f.t_in_double ? " (t recomputed in double from the plane)" : ""));
+      line(fmt::format("    det {}  t = num / den = {} / {} = {}{}", float_both(f.det), float_both(f.num),
+                       float_both(f.den), float_both(f.t), f.t_in_double ? " (recomputed in double)" : ""));
     line(fmt::format("    -> {}", outcome_words(f.outcome)));
     line("  double, from the same float inputs: edge functions d . ((q - o) x (r - o)) of the edges BC, CA, AB");
     line(fmt::format("    {:.17g}  {:.17g}  {:.17g};  plane t {:.17g}", x.e_bc, x.e_ca, x.e_ab, x.t_double));
     line(fmt::format("    -> {}", x.hit_double ? "hit (one sign)" : "miss"));
+    line(fmt::format("  exact (the float inputs taken exactly): edge signs {:+d} {:+d} {:+d}, t {:.17g}", x.exact_edge[0],
+                     x.exact_edge[1], x.exact_edge[2], x.exact_t));
+    line(fmt::format("    -> {}", x.exact_hit ? "hit" : "miss"));
   }
   return o;
 }
@@ -498,7 +508,10 @@ nlohmann::json explanation_json(const Explanation& e) {
                                {"outcome", outcome_words(f.outcome)}}},
                     {"double", {{"edge_functions", json::array({x.e_bc, x.e_ca, x.e_ab})},
                                 {"t", x.t_double},
-                                {"hit", x.hit_double}}}});
+                                {"hit", x.hit_double}}},
+                    {"exact", {{"edge_signs", json::array({x.exact_edge[0], x.exact_edge[1], x.exact_edge[2]})},
+                               {"t", x.exact_t},
+                               {"hit", x.exact_hit}}}});
   }
   j["triangles"] = tris;
   return j;

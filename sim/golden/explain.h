@@ -70,7 +70,7 @@ struct EmbreePath {
 };
 
 /// A triangle test of one triangle in float (the core's), in double and in
-/// exact arithmetic (signs only).
+/// exact arithmetic (golden/exact.h).
 struct TriExplain {
   uint32_t prim = kNoHit;
   Vec3 v[3];
@@ -79,6 +79,9 @@ struct TriExplain {
   double e_bc = 0, e_ca = 0, e_ab = 0;  ///< edge functions d . ((q - o) x (r - o)) in double
   double t_double = 0;     ///< the plane's t in double (NaN when parallel)
   bool hit_double = false; ///< all three double edge functions of one sign
+  int exact_edge[3] = {0, 0, 0};  ///< exact signs of the edge functions of BC, CA, AB
+  bool exact_hit = false;  ///< the ray hits it exactly, with t in [tmin, tmax)
+  double exact_t = 0;      ///< the exact t, rounded to double for printing
 };
 
 struct Explanation {

@@ -61,7 +61,9 @@ struct RayVerdict {
 };
 
 /// Compares our result `h` for `ray` with Embree's `rf` (any-hit rays compare
-/// occlusion only). `scene` holds the source triangles.
+/// occlusion only); where they differ, exact arithmetic on the float inputs
+/// decides, never a tolerance (the rules are in golden/judge.cpp). `scene`
+/// holds the source triangles.
 RayVerdict judge_ray(const Scene& scene, const Ray& ray, bool any_hit, const Hit& h, const RefHit& rf);
 
 struct CheckResult {
@@ -70,14 +72,13 @@ struct CheckResult {
   uint64_t mismatches = 0;
   std::vector<std::string> examples;  ///< first few mismatches in words
   std::vector<uint64_t> example_rays; ///< the batch index of each of them (for `check --ray N --explain`)
-  /// Rays where we hit closer than Embree (or Embree missed) and exact
-  /// arithmetic confirms our hit: Embree's edge imprecision, not a mismatch.
+  /// Rays where the answers differ and exact arithmetic shows Embree wrong
+  /// (VerdictKind::EmbreeWrong): counted apart, with examples, not as mismatches.
   uint64_t reference_misses = 0;
   std::vector<std::string> reference_examples;
-  /// Rays where Embree reports another triangle at the same t (within the
-  /// tolerance) whose surface does not hold our hit point, and the ray hits
-  /// both triangles in double precision at t values within the tolerance:
-  /// two surfaces at one distance, either a correct closest hit.
+  /// Rays where Embree names another triangle that the ray hits exactly at
+  /// exactly the same point as ours (VerdictKind::Tie: a shared edge, a
+  /// duplicated or coincident face): either is a correct closest hit.
   uint64_t equal_t_ties = 0;
   std::vector<std::string> tie_examples;
   TraversalCounts counts;
@@ -87,7 +88,9 @@ struct CheckResult {
   nlohmann::json to_json() const;
 };
 
-/// Relative t tolerance of the comparison with Embree.
+/// Relative t tolerance within which our t and Embree's for the same triangle
+/// agree. Different triangles are never compared with it: judge_ray decides
+/// those exactly.
 inline constexpr float kCheckTolerance = 1e-4f;
 
 /// Runs `cfg` over `batch` and compares with `ref`. `scene` gives the source
