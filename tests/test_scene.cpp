@@ -540,11 +540,11 @@ TEST(Library, TruncatedGlbIsRefused) {
 
 TEST(Procedural, NamesAndErrors) {
   const auto names = procedural_scene_names();
-  EXPECT_EQ(names, (std::vector<std::string>{"default", "hairball", "deep", "grid", "tetra"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"default", "hairball", "deep", "grid", "tetra", "plates"}));
   const std::string e = user_error([] { load_scene("nosuchscene"); });
   EXPECT_THAT(e, HasSubstr("nosuchscene"));
   EXPECT_THAT(e, HasSubstr("not a procedural scene"));
-  EXPECT_THAT(e, HasSubstr("default, hairball, deep, grid, tetra"));
+  EXPECT_THAT(e, HasSubstr("default, hairball, deep, grid, tetra, plates"));
   EXPECT_THAT(user_error([] { load_scene("grid:n=abc"); }), HasSubstr("parameter 'n' must be an integer"));
   EXPECT_THAT(user_error([] { load_scene("grid:n=0"); }), HasSubstr("parameter 'n'"));
   EXPECT_THAT(user_error([] { load_scene("grid:m=3"); }), HasSubstr("unknown parameter 'm' for scene 'grid'"));
@@ -591,12 +591,14 @@ bool same_bytes(const Scene& a, const Scene& b) {
 
 TEST(Procedural, DeterministicAndSeeded) {
   for (const char* spec : {"default", "hairball", "deep", "grid:n=64", "tetra:subdiv=2,seed=5",
-                           "default:seed=7,scale=1e-6", "hairball:seed=3,scale=1e6"}) {
+                           "default:seed=7,scale=1e-6", "hairball:seed=3,scale=1e6", "plates",
+                           "plates:dup=1,overlap=1,seed=4"}) {
     EXPECT_TRUE(same_bytes(make_procedural(spec), make_procedural(spec))) << spec;
   }
   EXPECT_FALSE(same_bytes(make_procedural("default:seed=1"), make_procedural("default:seed=2")));
   EXPECT_FALSE(same_bytes(make_procedural("hairball:seed=1"), make_procedural("hairball:seed=2")));
   EXPECT_FALSE(same_bytes(make_procedural("tetra:seed=1"), make_procedural("tetra:seed=2")));
+  EXPECT_FALSE(same_bytes(make_procedural("plates:seed=1"), make_procedural("plates:seed=2")));
 }
 
 // Fixed for all time: a change here means the scenes (and every trace and
@@ -609,6 +611,8 @@ TEST(Procedural, FingerprintsAreStable) {
       {"grid", 0xee33da26879cee83ull},
       {"tetra:subdiv=3,seed=4", 0x29062f1262c80106ull},
       {"default:seed=9,scale=1e-6", 0xae89285626c4affbull},
+      {"plates", 0x033a167188b4a637ull},
+      {"plates:dup=1,overlap=1", 0xc8e61b6141feab83ull},
   };
   for (const auto& [spec, hash] : want) {
     const Scene s = make_procedural(spec);
@@ -617,7 +621,7 @@ TEST(Procedural, FingerprintsAreStable) {
 }
 
 TEST(Procedural, ScaleIsUniform) {
-  for (const char* name : {"default", "hairball", "deep", "grid", "tetra"}) {
+  for (const char* name : {"default", "hairball", "deep", "grid", "tetra", "plates"}) {
     const Scene one = make_procedural(name);
     for (double sc : {1e-6, 1e6}) {
       const Scene s = make_procedural(fmt::format("{}:scale={}", name, sc));
@@ -677,6 +681,56 @@ TEST(Procedural, TetraIsWatertight) {
       EXPECT_GT(dot(cross(b - a, c - a), a + b + c), 0.0f);
     }
   }
+}
+
+// The plates of CAD parts: every triangle lies in a plane x = const or
+// z = const (copies are turned by quarter turns about y), rims meet in
+// T-junctions, dup=1 doubles every triangle bit for bit, overlap=1 adds
+// coplanar partners, and the camera is far away.
+TEST(Procedural, PlatesAreFlatAxisAlignedAndOverlapAsAsked) {
+  const Scene s = load_scene("plates");
+  ASSERT_GT(s.triangle_count(), 1000u);
+  EXPECT_EQ(s.degenerate, 0u);
+  std::size_t in_x = 0, in_z = 0;
+  for (std::size_t t = 0; t < s.triangle_count(); ++t) {
+    const Vec3 a = s.vertex(t, 0), b = s.vertex(t, 1), c = s.vertex(t, 2);
+    const bool x = a.x == b.x && b.x == c.x, z = a.z == b.z && b.z == c.z;
+    EXPECT_TRUE(x || z) << "triangle " << t << " is in no plane x = const or z = const";
+    in_x += x;
+    in_z += z;
+  }
+  EXPECT_GT(in_x, 0u);
+  EXPECT_GT(in_z, 0u);
+  // T-junctions: some vertex lies strictly inside another triangle's edge.
+  std::set<std::array<float, 3>> corners;
+  for (const Vec3& v : s.positions) corners.insert({v.x, v.y, v.z});
+  int t_junctions = 0;
+  for (std::size_t t = 0; t < s.triangle_count() && t_junctions == 0; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 a = s.vertex(t, k), b = s.vertex(t, (k + 1) % 3);
+      const Vec3 mid = (a + b) * 0.5f;  // exact for these coordinates (sums of halves and thirds of small integers)
+      if (a.x == b.x && a.x == mid.x && corners.count({mid.x, mid.y, mid.z}) &&
+          !(mid.y == a.y && mid.z == a.z) && !(mid.y == b.y && mid.z == b.z))
+        ++t_junctions;
+    }
+  EXPECT_GT(t_junctions, 0);
+  const Scene d = load_scene("plates:dup=1");
+  ASSERT_EQ(d.triangle_count(), 2 * s.triangle_count());
+  std::map<std::array<float, 9>, int> copies;
+  for (std::size_t t = 0; t < d.triangle_count(); ++t) {
+    std::array<float, 9> k;
+    for (int c = 0; c < 3; ++c) {
+      k[3 * c] = d.vertex(t, c).x;
+      k[3 * c + 1] = d.vertex(t, c).y;
+      k[3 * c + 2] = d.vertex(t, c).z;
+    }
+    ++copies[k];
+  }
+  for (const auto& [k, n] : copies) EXPECT_EQ(n % 2, 0);
+  EXPECT_GT(load_scene("plates:overlap=1").triangle_count(), s.triangle_count());
+  ASSERT_TRUE(s.camera.has_value());
+  EXPECT_GT(length(s.camera->eye - s.bounds.center()), 20.0f * 0.5f * length(s.bounds.extent()));
+  EXPECT_THAT(user_error([] { load_scene("plates:dup=2"); }), HasSubstr("parameter 'dup'"));
 }
 
 TEST(Procedural, DeepChainHasOneObjectPerLevel) {

@@ -1,4 +1,4 @@
-// Procedural scenes: default, hairball, deep, grid, tetra. Every one is a pure
+// Procedural scenes: default, hairball, deep, grid, tetra, plates. Every one is a pure
 // function of its spec: geometry is computed in double from a fixed PRNG and
 // libm-free trigonometry (procedural.h), then rounded to float once per vertex,
 // so two builds are byte-identical and a vertex shared by two triangles has
@@ -702,11 +702,107 @@ void make_tetra(Params& p, Scene& scene) {
   out.camera({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 45.0);
 }
 
+/// Flat axis-aligned plates, the way CAD assemblies have them (the
+/// 2CylinderEngine sample model is full of such parts): a grid of n x n
+/// rectangular plates in a plane x = const, each tessellated on its own as a
+/// fan around its centre with 1 to 3 segments per side, so that neighbouring
+/// rims meet in T-junctions instead of shared vertices; `layers` such grids
+/// stacked behind one another in x; and `copies` instanced copies of the whole
+/// stack, copy c turned by c quarter turns about the y axis (plates in
+/// x = const become plates in z = const) and moved by an offset that floats
+/// cannot hold exactly, so that copies never share vertex bits. With dup=1
+/// every plate is there twice with the same floats (an exactly overlapping
+/// instance); with overlap=1 every other plate has a coplanar partner moved by
+/// half a plate within its plane (faces sharing a plane and overlapping
+/// partly). The scene's camera looks at it from `distance` times its radius,
+/// so that primary rays start far from plates about one unit across, as in a
+/// whole-assembly view of a CAD model.
+void make_plates(Params& p, Scene& scene) {
+  const uint64_t seed = p.seed();
+  const double scale = p.real("scale", 1.0, 1e-9, 1e9);
+  const int n = int(p.integer("n", 12, 1, 200));
+  const int layers = int(p.integer("layers", 3, 1, 16));
+  const int copies = int(p.integer("copies", 2, 1, 4));
+  const bool dup = p.integer("dup", 0, 0, 1) != 0;
+  const bool overlap = p.integer("overlap", 0, 0, 1) != 0;
+  const double distance = p.real("distance", 30.0, 2.0, 1e4);
+  p.finish();
+  Out out(scene, scale);
+  Rng rng(seed ^ 0x706c61746573ull);  // "plates"
+  const double gap = 0.1;  // between layers, in plate widths
+  struct Plate {
+    double x, y0, y1, z0, z1;
+    int segs;
+  };
+  std::vector<Plate> plates;
+  for (int l = 0; l < layers; ++l) {
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        // Every plate reaches its right and upper neighbour's rim exactly;
+        // some start a little after the left one's end (a gap to see through).
+        Plate pl;
+        pl.x = -gap * l;
+        pl.y0 = i + (rng.below(3) == 0 ? rng.uniform(0.0, 0.08) : 0.0);
+        pl.y1 = i + 1.0;
+        pl.z0 = j + (rng.below(3) == 0 ? rng.uniform(0.0, 0.08) : 0.0);
+        pl.z1 = j + 1.0;
+        pl.segs = 1 + int(rng.below(3));
+        plates.push_back(pl);
+        if (overlap && ((i + j) & 1)) {
+          Plate o = pl;
+          o.y0 += 0.5;
+          o.y1 += 0.5;
+          o.z0 += 0.5;
+          o.z1 += 0.5;
+          o.segs = 1 + int(rng.below(3));
+          plates.push_back(o);
+        }
+      }
+    }
+  }
+  Mesh m;
+  for (const Plate& pl : plates) {
+    // Boundary points counter-clockwise (seen from +x), segs per side, then a
+    // fan around the centre.
+    std::vector<uint32_t> ring;
+    const double ys[4] = {pl.y0, pl.y1, pl.y1, pl.y0}, zs[4] = {pl.z0, pl.z0, pl.z1, pl.z1};
+    for (int side = 0; side < 4; ++side) {
+      const int nxt = (side + 1) % 4;
+      for (int k = 0; k < pl.segs; ++k) {
+        const double f = double(k) / pl.segs;
+        ring.push_back(m.add({pl.x, ys[side] + (ys[nxt] - ys[side]) * f, zs[side] + (zs[nxt] - zs[side]) * f}));
+      }
+    }
+    const uint32_t c = m.add({pl.x, 0.5 * (pl.y0 + pl.y1), 0.5 * (pl.z0 + pl.z1)});
+    for (std::size_t k = 0; k < ring.size(); ++k) m.tri(c, ring[k], ring[(k + 1) % ring.size()]);
+  }
+  for (int cpy = 0; cpy < copies; ++cpy) {
+    // c quarter turns about y, exact in double; then an offset of thirds.
+    const int q = cpy % 4;
+    const double ca = q == 0 ? 1 : (q == 2 ? -1 : 0), sa = q == 1 ? 1 : (q == 3 ? -1 : 0);
+    const D3 t{cpy * (n + 1.0) / 3.0, cpy / 3.0, cpy * (n + 2.0) / 3.0};
+    auto place = [&](D3 v) { return D3{ca * v.x + sa * v.z + t.x, v.y + t.y, -sa * v.x + ca * v.z + t.z}; };
+    out.add(m, place);
+    if (dup) out.add(m, place);
+  }
+  // Camera: from the direction of auto_camera, `distance` radii away, with a
+  // field of view that frames the radius (2 atan(1/distance) is about
+  // 114.6 / distance degrees; 120 / distance leaves a margin and needs no
+  // library trigonometry).
+  Aabb b;
+  for (const Vec3& v : scene.positions) b.grow(v);
+  const D3 lo{b.lo.x, b.lo.y, b.lo.z}, hi{b.hi.x, b.hi.y, b.hi.z};
+  const D3 centre = (lo + hi) * (0.5 / scale);
+  const double radius = 0.5 * std::sqrt(dot(hi - lo, hi - lo)) / scale;
+  const D3 dir = normalized(D3{0.55, 0.45, 0.70});
+  out.camera(centre + dir * (distance * radius), centre, {0, 1, 0}, std::min(120.0, 120.0 / distance));
+}
+
 using Maker = void (*)(Params&, Scene&);
 const std::vector<std::pair<std::string, Maker>>& makers() {
   static const std::vector<std::pair<std::string, Maker>> m = {
       {"default", make_default}, {"hairball", make_hairball}, {"deep", make_deep},
-      {"grid", make_grid},       {"tetra", make_tetra}};
+      {"grid", make_grid},       {"tetra", make_tetra},       {"plates", make_plates}};
   return m;
 }
 
