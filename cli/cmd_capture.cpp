@@ -113,6 +113,7 @@ void register_capture(CLI::App& app) {
     if (fs::is_directory(target, ec)) throw UserError(fmt::format("{}: is a folder, not a trace file", a->out));
 
     Prepared p = prepare(a->build, true);
+    resolve_camera(a->rays, p.scene);
     const std::string refusal = method_refusal(cfg.method, p.bvh.depth, p.hash.has_value());
     if (!refusal.empty())
       throw UserError(fmt::format("method {} cannot run on this tree: {}{}", cfg.name(), refusal,

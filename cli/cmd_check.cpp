@@ -101,6 +101,7 @@ void register_check(CLI::App& app) {
       if (configs[0].method != Method::Hash) configs[0].blocks = 0;
     }
     Prepared p = prepare(a->build, true);
+    resolve_camera(a->rays, p.scene);
     const SceneView view = p.view();
     const RayBatch batch = make_rays(type, p.scene, p.bvh, view, a->rays.opt);
     progress_line(fmt::format("{} {} rays ({} not generated: primary miss)", batch.rays.size(), ray_type_name(type),

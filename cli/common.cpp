@@ -48,7 +48,9 @@ void add_ray_options(CLI::App* app, RayArgs& a) {
   g->add_option("--spp", a.opt.spp, "samples per pixel")->check(CLI::Range(1, 1024))->capture_default_str();
   g->add_option("--seed", a.opt.seed, "seed of every random choice (jitter, light samples, directions)")
       ->capture_default_str();
-  g->add_option("--camera", a.camera, "camera as ex,ey,ez,tx,ty,tz,ux,uy,uz,fov (default: the scene's, else framed from the bounds)");
+  g->add_option("--camera", a.camera,
+                "camera as ex,ey,ez,tx,ty,tz,ux,uy,uz,fov, or 'auto' (framed from the bounds) or 'gltf' (the "
+                "scene's own, an error where it has none) (default: the scene's, else framed from the bounds)");
   g->add_option("--light", a.light, "point light position x,y,z (default: above the scene)");
   g->add_option("--light-radius", a.opt.light_radius, "half size of a square area light (0: point light)")
       ->check(CLI::Range(0.0f, 1e30f))
@@ -56,11 +58,20 @@ void add_ray_options(CLI::App* app, RayArgs& a) {
 }
 
 void finish_ray_options(RayArgs& a) {
-  if (!a.camera.empty()) a.opt.camera = parse_camera(a.camera);
+  if (!a.camera.empty() && a.camera != "auto" && a.camera != "gltf") a.opt.camera = parse_camera(a.camera);
   if (!a.light.empty()) {
     // Reuse the camera parser's number handling: pad to a camera string.
     const Camera c = parse_camera(a.light + ",0,0,0,0,1,0,45");
     a.opt.light = c.eye;
+  }
+}
+
+void resolve_camera(RayArgs& a, const Scene& scene) {
+  if (a.camera == "auto") a.opt.camera = auto_camera(scene.bounds);
+  if (a.camera == "gltf") {
+    if (!scene.camera)
+      throw UserError(fmt::format("--camera gltf: {} has no perspective camera on a node of its scene", scene.name));
+    a.opt.camera = *scene.camera;
   }
 }
 
@@ -136,6 +147,7 @@ nlohmann::json describe(const Prepared& p) {
   const Aabb& b = p.scene.bounds;
   j["scene"] = {{"name", p.scene.name},
                 {"source", p.scene.source},
+                {"has_camera", p.scene.camera.has_value()},
                 {"triangles", p.scene.triangle_count()},
                 {"bounds", {{"min", {b.lo.x, b.lo.y, b.lo.z}}, {"max", {b.hi.x, b.hi.y, b.hi.z}}}},
                 {"dropped_nonfinite", p.scene.dropped_nonfinite},

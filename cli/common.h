@@ -31,7 +31,7 @@ void add_build_options(CLI::App* app, BuildArgs& args, bool scene_positional = t
 struct RayArgs {
   std::string type = "primary";
   RayOptions opt;
-  std::string camera;  ///< "ex,ey,ez,tx,ty,tz,ux,uy,uz,fov", empty: automatic
+  std::string camera;  ///< "ex,ey,ez,tx,ty,tz,ux,uy,uz,fov", "auto", "gltf"; empty: the scene's, else automatic
   std::string light;   ///< "x,y,z", empty: automatic
 };
 
@@ -39,6 +39,10 @@ struct RayArgs {
 void add_ray_options(CLI::App* app, RayArgs& args);
 /// Parses the camera and light strings into args.opt.
 void finish_ray_options(RayArgs& args);
+/// Resolves --camera auto (framed from the bounds even where the scene has a
+/// camera) and --camera gltf (the scene's own; an error where it has none)
+/// once the scene is loaded.
+void resolve_camera(RayArgs& args, const Scene& scene);
 
 /// A scene with its BVH and (when the tree can be keyed) its hash map.
 struct Prepared {

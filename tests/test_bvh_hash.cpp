@@ -15,7 +15,7 @@ namespace {
 class SharedScenes : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SharedScenes, BvhInvariantsHold) {
-  TS_REQUIRE_SHARED_SCENES();
+  TS_REQUIRE_SHARED_SCENE(GetParam());
   const auto& b = test::built(test::shared_scene(GetParam()));
   EXPECT_EQ(validate_bvh(b.bvh), "");
   EXPECT_EQ(b.bvh.leaves.size(), b.bvh.nodes.size() + 1);  // a full binary tree
@@ -24,7 +24,7 @@ TEST_P(SharedScenes, BvhInvariantsHold) {
 }
 
 TEST_P(SharedScenes, HashMapsEveryKeyToItsNode) {
-  TS_REQUIRE_SHARED_SCENES();
+  TS_REQUIRE_SHARED_SCENE(GetParam());
   const auto& b = test::built(test::shared_scene(GetParam()));
   ASSERT_TRUE(b.hash.verified);
   EXPECT_EQ(b.hash.t.size(), b.bvh.node_count());  // minimal: |T| = keys

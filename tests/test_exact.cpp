@@ -1,5 +1,7 @@
-// Exact arithmetic: the check's big-integer predicates (golden/exact.h) and
-// the check's verdicts on ties, coincident faces and wrong answers.
+// Exact arithmetic: the check's big-integer predicates (golden/exact.h), the
+// core's expansion predicate (core/exact.h) against them, the triangle
+// test's inside decision against the exact one, and the check's verdicts on
+// ties, coincident faces and wrong answers.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -8,6 +10,7 @@
 #include <limits>
 #include <random>
 
+#include "core/exact.h"
 #include "core/ray.h"
 #include "golden/exact.h"
 #include "golden/golden.h"
@@ -53,6 +56,107 @@ TEST(Dyadic, FloatsAreExactAndSumsLoseNothing) {
     EXPECT_EQ(exact::from_float(f).to_double(), double(f)) << std::hexfloat << f;
   }
   EXPECT_EQ(exact::from_float(-0.0f).sign(), 0);
+}
+
+// The core's expansion predicate against the big-integer one, on inputs
+// where float and double get the sign wrong: edges through or next to the
+// ray, at every scale.
+TEST(OrientRay, CoreExpansionsAgreeWithBigIntegers) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
+  int zeros = 0, nonzero = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const float s = std::ldexp(1.0f, int(rng() % 200) - 100);
+    const Vec3 o{uni(rng) * s, uni(rng) * s, uni(rng) * s};
+    Vec3 d{uni(rng), uni(rng), uni(rng)};
+    // p on the ray (as nearly as floats allow), q on it or a few ulps off.
+    const float t1 = std::fabs(uni(rng)) * s * 8, t2 = std::fabs(uni(rng)) * s * 8;
+    Vec3 p = o + d * t1, q = o + d * t2;
+    if (i % 3 == 0) q.x = std::nextafter(q.x, INFINITY);
+    if (i % 5 == 0) {  // exactly collinear: p = o + d, q = o + 2d with exact float sums
+      d = {0.5f, 0.25f, -0.125f};
+      p = o + d;
+      q = p + d;
+    }
+    const int want = exact::orient_ray(o, d, p, q);
+    ASSERT_EQ(orient_ray_sign(o, d, p, q), want) << i;
+    ASSERT_EQ(orient_ray_sign(o, d, q, p), -want) << i;
+    (want == 0 ? zeros : nonzero)++;
+  }
+  EXPECT_GT(zeros, 100);
+  EXPECT_GT(nonzero, 100);
+  // Extremes: the largest and the smallest floats.
+  const float M = std::numeric_limits<float>::max(), m = std::numeric_limits<float>::denorm_min();
+  const Vec3 pts[] = {{M, -M, M}, {m, m, -m}, {M, m, 0}, {-M, 0, m}, {1, 2, 3}, {0, 0, 0}};
+  for (const Vec3& a : pts)
+    for (const Vec3& b : pts)
+      for (const Vec3& c : pts)
+        for (const Vec3& e : pts) ASSERT_EQ(orient_ray_sign(a, b, c, e), exact::orient_ray(a, b, c, e));
+}
+
+// 2CylinderEngine.glb, primary ray 12735 at 160x120: it passes 2e-4 inside the
+// rim of triangle 39632 (an edge with no neighbour sharing its vertices),
+// 1344 units from the camera. The float edge function W came out -2.9e-4:
+// the ray went through to a plate 10 units behind. The floats below are that
+// ray and that triangle, bit for bit.
+TEST(TriTest, EngineRimRayHitsTheTriangleItExactlyHits) {
+  Ray r;
+  r.org = {0x1.f6fe64p+9f, 0x1.7f2896p+9f, 0x1.dcac3cp+9f};
+  r.dir = {-0x1.27a5fcp-1f, -0x1.069b56p-1f, -0x1.453a8cp-1f};
+  r.tmin = 0;
+  r.tmax = INFINITY;
+  Tri t{};
+  t.v0 = {0x1.cb8522p+7f, 0x1.2f0f3ap+6f, 0x1.94638ap+6f};
+  t.v1 = {0x1.cb8522p+7f, 0x1.430da4p+6f, 0x1.75dceep+6f};
+  t.v2 = {0x1.bffffep+7f, 0x1.2f101ap+6f, 0x1.94627cp+6f};
+  const exact::RayTriangle x = exact::ray_triangle(r, t.v0, t.v1, t.v2);
+  ASSERT_TRUE(x.hit);
+  const RayPre pre = precompute(r);
+  float tt, u, v;
+  TriTestDetail d;
+  ASSERT_TRUE(tri_test(pre, r, t, INFINITY, &tt, &u, &v, &d));
+  EXPECT_NEAR(tt, 1344.2605f, 1e-3f);
+  EXPECT_LT(d.w0, 0.0f) << "the float edge function alone has the wrong sign";
+  EXPECT_EQ(d.exact_edges, 4u) << "W, and only W, is decided exactly";
+}
+
+// The inside decision of the core's test is the exact one, for rays aimed at
+// edges and vertices from near and far.
+TEST(TriTest, InsideDecisionIsExact) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
+  int hits = 0, misses = 0, fallbacks = 0;
+  for (int i = 0; i < 30000; ++i) {
+    const float far = std::ldexp(1.0f, int(rng() % 24));
+    Tri t{};
+    t.v0 = {uni(rng), uni(rng), uni(rng)};
+    t.v1 = {uni(rng), uni(rng), uni(rng)};
+    t.v2 = i % 7 == 0 ? t.v1 : Vec3{uni(rng), uni(rng), uni(rng)};  // some zero-area triangles
+    // A point on an edge (or a vertex), nudged by a few ulps.
+    const float f = std::fabs(uni(rng));
+    Vec3 aim = i % 4 == 0 ? t.v0 : t.v0 + (t.v1 - t.v0) * f;
+    aim.y = std::nextafter(aim.y, uni(rng) > 0 ? INFINITY : -INFINITY);
+    Ray r;
+    r.org = Vec3{uni(rng), uni(rng), uni(rng)} * far + Vec3{0, 0, far};
+    r.dir = normalize(aim - r.org);
+    r.tmin = 0;
+    r.tmax = INFINITY;
+    const RayPre pre = precompute(r);
+    float tt, u, v;
+    TriTestDetail d;
+    const bool ours = tri_test(pre, r, t, INFINITY, &tt, &u, &v, &d);
+    const exact::RayTriangle x = exact::ray_triangle(r, t.v0, t.v1, t.v2);
+    // The float t decides the range; the inside decision must be exact.
+    if (d.outcome == kTriOutsideEdge || d.outcome == kTriEdgeOnPlane)
+      ASSERT_FALSE(x.inside && !x.parallel) << i;
+    else
+      ASSERT_TRUE(x.inside) << i;
+    fallbacks += d.exact_edges != 0;
+    (ours ? hits : misses)++;
+  }
+  EXPECT_GT(hits, 1000);
+  EXPECT_GT(misses, 1000);
+  EXPECT_GT(fallbacks, 1000);
 }
 
 // Scenes of a few triangles for the verdicts.

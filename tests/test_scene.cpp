@@ -417,6 +417,47 @@ TEST(Gltf, BinaryGlbWrittenByHand) {
   EXPECT_THAT(user_error([&] { load_scene(dir.file("half.glb")); }), HasSubstr("half.glb: not a valid glTF file"));
 }
 
+// A Draco-compressed primitive as encoders write it: its accessors have no
+// buffer view (the data is in the extension's compressed view). tinygltf
+// refuses that while it parses ("accessor[0] invalid bufferView"), so the
+// required extension must be found first, in a .gltf and in a .glb.
+TEST(Gltf, DracoRequiredIsRefusedBeforeBufferValidation) {
+  TempDir dir;
+  const std::string compressed(16, '\x5a');  // stands for Draco bytes: never decoded
+  const std::string json_of = fmt::format(
+      R"({{"asset":{{"version":"2.0"}},)"
+      R"("extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],)"
+      R"("scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],)"
+      R"("meshes":[{{"primitives":[{{"attributes":{{"POSITION":1}},"indices":0,)"
+      R"("extensions":{{"KHR_draco_mesh_compression":{{"bufferView":0,"attributes":{{"POSITION":0}}}}}}}}]}}],)"
+      R"("accessors":[{{"componentType":5123,"count":3,"type":"SCALAR"}},)"
+      R"({{"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}}],)"
+      R"("bufferViews":[{{"buffer":0,"byteLength":{}}}],"buffers":[{{"byteLength":{}%URI%}}]}})",
+      compressed.size(), compressed.size());
+  const std::string want = "requires extension KHR_draco_mesh_compression, which trailsim cannot read";
+  // .gltf with the buffer inline.
+  std::string gltf = json_of;
+  gltf.replace(gltf.find("%URI%"), 5, R"(,"uri":"data:application/octet-stream;base64,)" + base64(compressed) + "\"");
+  write_file(dir.file("draco.gltf"), gltf);
+  EXPECT_THAT(user_error([&] { load_scene(dir.file("draco.gltf")); }), HasSubstr("draco.gltf: " + want));
+  // The same without the extension lists: tinygltf's own refusal, which the
+  // check above has to come before.
+  std::string plain = gltf;
+  plain.erase(plain.find(R"("extensionsUsed")"),
+              plain.find(R"("scenes")") - plain.find(R"("extensionsUsed")"));
+  write_file(dir.file("plain.gltf"), plain);
+  EXPECT_THAT(user_error([&] { load_scene(dir.file("plain.gltf")); }), HasSubstr("invalid bufferView"));
+  // .glb: JSON chunk and BIN chunk.
+  std::string json = json_of;
+  json.replace(json.find("%URI%"), 5, "");
+  while (json.size() % 4) json += ' ';
+  auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+  const uint32_t total = 12 + 8 + uint32_t(json.size()) + 8 + uint32_t(compressed.size());
+  write_file(dir.file("draco.glb"), "glTF" + u32(2) + u32(total) + u32(uint32_t(json.size())) + "JSON" + json +
+                                        u32(uint32_t(compressed.size())) + std::string("BIN\0", 4) + compressed);
+  EXPECT_THAT(user_error([&] { load_scene(dir.file("draco.glb")); }), HasSubstr("draco.glb: " + want));
+}
+
 // ---------------------------------------------------------------------------
 // Files in general.
 

@@ -223,7 +223,7 @@ void expect_matches_embree(const std::string& spec, uint32_t w, uint32_t h, cons
 class EmbreeCheck : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EmbreeCheck, ZeroMismatchesEveryMethodAndBlock) {
-  TS_REQUIRE_SHARED_SCENES();
+  TS_REQUIRE_SHARED_SCENE(GetParam());
   // The default run uses 64x48 primary rays per scene; the labelled long run
   // (test_traversal_long) uses at least 64k rays of each type.
   expect_matches_embree(test::shared_scene(GetParam()), 64, 48);
@@ -244,7 +244,32 @@ TEST(EmbreeCheckInside, ConferenceFromInsideTheRoom) {
 }
 
 TEST(EmbreeCheckProcedural, ZeroMismatchesEveryMethodAndBlock) {
-  for (const char* s : {"default", "hairball", "grid", "tetra"}) expect_matches_embree(s, 64, 48);
+  for (const char* s : {"default", "hairball", "grid", "tetra", "plates", "plates:dup=1,overlap=1"})
+    expect_matches_embree(s, 64, 48);
+}
+
+// Exactly duplicated plates and partly overlapping coplanar ones: Embree and
+// we pick different triangles at one point, and the check must count those
+// as exact ties, apart from mismatches and with examples in its JSON.
+TEST(EmbreeCheckProcedural, CoincidentFacesAreTiesNotMismatches) {
+  const auto& b = test::built("plates:dup=1,overlap=1");
+  const SceneView v = b.view();
+  EmbreeReference ref(b.scene);
+  RayOptions o;
+  o.width = 96;
+  o.height = 72;
+  const RayBatch batch = make_rays(RayType::Primary, b.scene, b.bvh, v, o);
+  const auto expect = ref.trace(batch, 0);
+  for (const MethodConfig& cfg : {MethodConfig{Method::Stack, 0}, MethodConfig{Method::Hash, kAllBlocks}}) {
+    const CheckResult r = run_check(b.scene, b.bvh, v, batch, expect, cfg, 0);
+    EXPECT_EQ(r.mismatches, 0u) << cfg.name() << ": " << (r.examples.empty() ? "" : r.examples[0]);
+    EXPECT_GT(r.equal_t_ties, 0u) << cfg.name();
+    ASSERT_FALSE(r.tie_examples.empty());
+    const nlohmann::json j = r.to_json();
+    EXPECT_EQ(j.at("equal_t_ties_other_surface").get<uint64_t>(), r.equal_t_ties);
+    EXPECT_EQ(j.at("mismatches").get<uint64_t>(), 0u);
+    EXPECT_FALSE(j.at("equal_t_tie_examples").empty());
+  }
 }
 
 // Dragon's primary ray 431864 at 1024x768: Embree names prim 417071 at

@@ -48,12 +48,15 @@ void run_scene(const std::string& spec) {
 class LongCheck : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(LongCheck, AtLeast64kRaysEachZeroMismatches) {
-  if (GetParam().find('/') != std::string::npos) TS_REQUIRE_SHARED_SCENES();
+  const std::string& p = GetParam();
+  if (p.find('/') != std::string::npos) TS_REQUIRE_SHARED_SCENE(p.substr(p.find_last_of('/') + 1));
   run_scene(GetParam());
 }
 
 std::vector<std::string> long_scenes() {
-  std::vector<std::string> v = {"default", "hairball"};
+  // plates: the flat axis-aligned parts of CAD assemblies (2CylinderEngine.glb,
+  // which the shared list holds), plain and with duplicated and coincident faces.
+  std::vector<std::string> v = {"default", "hairball", "plates", "plates:dup=1,overlap=1"};
   for (const auto& f : test::shared_scene_files()) v.push_back(test::shared_scene(f));
   return v;
 }

@@ -20,8 +20,9 @@ inline std::string shared_scene(const std::string& file) { return std::string(TR
 
 /// Every scene of ../shared/scenes with its triangle count (its README).
 inline const std::vector<std::string>& shared_scene_files() {
-  static const std::vector<std::string> v = {"bunny.glb",  "armadillo.glb", "buddha.glb",  "conference.glb",
-                                             "sponza.glb", "dragon.glb",    "dragon_res2.glb", "bunny.obj"};
+  static const std::vector<std::string> v = {"bunny.glb",  "armadillo.glb", "buddha.glb",      "conference.glb",
+                                             "sponza.glb", "dragon.glb",    "dragon_res2.glb", "bunny.obj",
+                                             "2CylinderEngine.glb"};
   return v;
 }
 
@@ -30,6 +31,15 @@ inline const std::vector<std::string>& shared_scene_files() {
     if (!std::filesystem::exists(ts::test::shared_scene("bunny.glb")))                               \
       GTEST_SKIP() << "skipped: ../shared/scenes is not beside the checkout (" TRAILSIM_SHARED_SCENES \
                       ")";                                                                           \
+  } while (0)
+
+/// Skips the test, saying so, when FILE is not in the scene library (a
+/// library copied before FILE was added to it).
+#define TS_REQUIRE_SHARED_SCENE(file)                                                                 \
+  do {                                                                                               \
+    TS_REQUIRE_SHARED_SCENES();                                                                      \
+    if (!std::filesystem::exists(ts::test::shared_scene(file)))                                      \
+      GTEST_SKIP() << "skipped: " << (file) << " is not in " TRAILSIM_SHARED_SCENES;                 \
   } while (0)
 
 struct Built {

@@ -1,12 +1,15 @@
 #pragma once
 // One traversal source, compiled for the host and with nvcc (STYLE.md item 1).
 // TS_HD marks functions that run on both; it is empty in host builds.
+// TS_NOINLINE keeps a rarely taken slow path out of the caller's body.
 #if defined(__CUDACC__)
 #define TS_HD __host__ __device__
 #define TS_INLINE __forceinline__
+#define TS_NOINLINE __noinline__
 #else
 #define TS_HD
 #define TS_INLINE inline __attribute__((always_inline))
+#define TS_NOINLINE __attribute__((noinline))
 #endif
 
 #include <cstdint>

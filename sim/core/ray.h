@@ -2,11 +2,13 @@
 // Rays, hits and the two intersection tests of the traversal core: a robust
 // slab test (Ize 2013: far distances scaled by 1 + 2 gamma(3); zero direction
 // components handled by a safe reciprocal, as Embree does) and the watertight
-// ray-triangle test of Woop, Benthin and Wald (2013).
+// ray-triangle test of Woop, Benthin and Wald (2013), whose inside decision
+// is made exact by an error bound and an exact fallback (core/exact.h).
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
 
+#include "core/exact.h"
 #include "core/layout.h"
 #include "core/platform.h"
 #include "core/vec.h"
@@ -110,7 +112,9 @@ enum TriOutcome : uint8_t {
 struct TriTestDetail {
   float ax, ay, bx, by, cx, cy;  ///< vertices in the ray's sheared frame (origin moved to 0, ray along +z)
   float u0, v0, w0;              ///< edge functions U, V, W as first computed in float
-  bool double_edges;             ///< one of them was exactly zero: all three recomputed in double
+  float bound;                   ///< the error bound of U, V and W: a sign no larger is not certain
+  uint8_t exact_edges;           ///< bit 0, 1, 2: U, V, W decided by the exact predicate
+  int8_t exact_sign[3];          ///< those exact signs (0 where not asked)
   float u, v, w;                 ///< the edge functions the inside decision used
   float det;                     ///< U + V + W (the barycentrics are V / det and W / det)
   float num, den;                ///< t = num / den = (n . (v0 - org)) / (n . dir), n = (v1 - v0) x (v2 - v0)
@@ -119,38 +123,92 @@ struct TriTestDetail {
   TriOutcome outcome;
 };
 
-/// Watertight ray-triangle test. On a hit with tmin <= t < tmax writes t, u, v.
-/// Falls back to double precision on an edge (U, V or W exactly zero), as the
-/// paper prescribes, so that neighbouring triangles leave no crack. `ray` is
-/// the ray `p` was made from; `detail`, when given, receives every
-/// intermediate value (TriTestDetail).
+/// 2^-24, the unit roundoff of float.
+inline constexpr float kFloatUnit = 5.9604645e-8f;
+
+/// Watertight ray-triangle test with an exact inside decision. On a hit with
+/// tmin <= t < tmax writes t, u, v. `ray` is the ray `p` was made from (the
+/// exact fallback takes its origin and direction as given); `detail`, when
+/// given, receives every intermediate value (TriTestDetail).
 ///
-/// The distance comes from the plane equation, t = (n . (v0 - org)) /
-/// (n . dir) with n from the triangle's own edges, not from the sheared
-/// vertices as in the paper: those carry the rounding of moving each vertex
-/// to a far origin (about 1e-4 at 1000 units), which for a triangle a
-/// thousandth of that size made t wrong by up to 0.5% (measured against
-/// exact t on random small triangles), enough to take the back face of a thin
-/// tube for its front. The edges, n and v0 - org round relative to their own
-/// size, so t is good to a few ulps unless the ray grazes the plane.
+/// Woop, Benthin and Wald move the vertices to the ray origin and shear them
+/// so that the ray runs along +z; the edge functions U, V, W are then 2D cross
+/// products, and the ray meets the triangle when no two of them have opposite
+/// signs. In float the move and the shear round: a vertex 1000 units away
+/// gets sheared coordinates off by about 1e-4, and U, V, W by that times the
+/// triangle's size. Neighbours that share an edge's vertex bits see the same
+/// rounding and stay watertight, but an edge that no neighbour shares (a
+/// plate's rim, a T-junction, a crack in CAD data) let rays through that
+/// exactly hit the triangle (2CylinderEngine.glb: W = -2.9e-4 where exactly
+/// it is +3.5e-4, and the ray went on to a plate 10 units behind). So each of
+/// U, V, W gets a rigorous bound on its float error (below), and a sign the
+/// bound cannot guarantee is decided by orient_ray_sign, exact for float
+/// inputs. The decision is then the exact one: the line of the float ray
+/// meets the closed float triangle. It stays watertight: an edge's sign is
+/// the exact one whichever way it was found, and exactly opposite for the two
+/// triangles that share it.
+///
+/// The bound, with u = 2^-24. A sheared coordinate such as
+/// Ax = fl(A[kx] - fl(sx * A[kz])), A = fl(v0 - org), sx = fl(dir[kx] / dir[kz]),
+/// is off by at most 5.0001 u (|A[kx]| + |sx A[kz]|) (three roundings in the
+/// product, one in the move, one in the difference); e = 8 u m + FLT_MIN
+/// covers every coordinate, m the largest |A[k]| + |s A[kz]| over the three
+/// vertices, FLT_MIN the results that underflow. With S the largest
+/// |sheared coordinate|, |U - U*| <= |Cx - Cx*| |By| + |Cx*| |By - By*| + (the
+/// same for Cy Bx) + 2u (|Cx By| + |Cy Bx|) <= e (4 S + 2 e) + 4.02 u S^2; the
+/// bound takes 8 u for 4.02 u (margin for its own rounding) and adds FLT_MIN
+/// for products that underflow. A NaN or infinite U (overflow) is never
+/// taken as certain.
 TS_HD TS_INLINE bool tri_test(const RayPre& p, const Ray& ray, const Tri& tri, float tmax, float* t_out,
                               float* u_out, float* v_out, TriTestDetail* detail = nullptr) {
   const Vec3 A = tri.v0 - p.org, B = tri.v1 - p.org, C = tri.v2 - p.org;
-  const float Ax = A[p.kx] - p.sx * A[p.kz], Ay = A[p.ky] - p.sy * A[p.kz];
-  const float Bx = B[p.kx] - p.sx * B[p.kz], By = B[p.ky] - p.sy * B[p.kz];
-  const float Cx = C[p.kx] - p.sx * C[p.kz], Cy = C[p.ky] - p.sy * C[p.kz];
+  const float qax = p.sx * A[p.kz], qay = p.sy * A[p.kz];
+  const float qbx = p.sx * B[p.kz], qby = p.sy * B[p.kz];
+  const float qcx = p.sx * C[p.kz], qcy = p.sy * C[p.kz];
+  const float Ax = A[p.kx] - qax, Ay = A[p.ky] - qay;
+  const float Bx = B[p.kx] - qbx, By = B[p.ky] - qby;
+  const float Cx = C[p.kx] - qcx, Cy = C[p.ky] - qcy;
   float U = Cx * By - Cy * Bx;
   float V = Ax * Cy - Ay * Cx;
   float W = Bx * Ay - By * Ax;
+  const float m = max_f(max_f(max_f(fabsf(A[p.kx]) + fabsf(qax), fabsf(A[p.ky]) + fabsf(qay)),
+                              max_f(fabsf(B[p.kx]) + fabsf(qbx), fabsf(B[p.ky]) + fabsf(qby))),
+                        max_f(fabsf(C[p.kx]) + fabsf(qcx), fabsf(C[p.ky]) + fabsf(qcy)));
+  const float S = max_f(max_f(max_f(fabsf(Ax), fabsf(Ay)), max_f(fabsf(Bx), fabsf(By))), max_f(fabsf(Cx), fabsf(Cy)));
+  const float e = 8.0f * kFloatUnit * m + FLT_MIN;
+  const float bound = e * (4.0f * S + 2.0f * e) + 8.0f * kFloatUnit * S * S + FLT_MIN;
   if (detail) {
-    *detail = TriTestDetail{Ax, Ay, Bx, By, Cx, Cy, U, V, W, false, U, V, W, 0.0f, 0.0f, 0.0f, false, NAN, kTriHit};
+    *detail = TriTestDetail{Ax,  Ay, Bx, By,        Cx, Cy,   U,    V,    W,     bound, 0,
+                            {0, 0, 0}, U, V, W, 0.0f, 0.0f, 0.0f, false, NAN, kTriHit};
   }
-  if (U == 0.0f || V == 0.0f || W == 0.0f) {
-    U = static_cast<float>(static_cast<double>(Cx) * By - static_cast<double>(Cy) * Bx);
-    V = static_cast<float>(static_cast<double>(Ax) * Cy - static_cast<double>(Ay) * Cx);
-    W = static_cast<float>(static_cast<double>(Bx) * Ay - static_cast<double>(By) * Ax);
+  const bool su = !(fabsf(U) > bound), sv = !(fabsf(V) > bound), sw = !(fabsf(W) > bound);
+  if (su || sv || sw) {
+    // Certain signs first: two opposite ones decide a miss at no cost.
+    const bool pos = (!su && U > 0.0f) || (!sv && V > 0.0f) || (!sw && W > 0.0f);
+    const bool neg = (!su && U < 0.0f) || (!sv && V < 0.0f) || (!sw && W < 0.0f);
+    if (!(pos && neg)) {
+      // U, V, W have the sign of -d . ((q - o) x (r - o)) for the edges
+      // (v1, v2), (v2, v0), (v0, v1) (the shear has determinant 1; the axis
+      // swap for dir[kz] < 0 and the division by dir[kz] cancel). An
+      // uncertain one takes the exact sign; its float value stays where the
+      // sign agrees (else the smallest normal float of that sign, or 0), for
+      // the barycentrics.
+      auto settle = [&](float& X, Vec3 q, Vec3 r, int k) {
+        const int s = -orient_ray_sign(ray.org, ray.dir, q, r);
+        if (detail) {
+          detail->exact_edges = static_cast<uint8_t>(detail->exact_edges | (1u << k));
+          detail->exact_sign[k] = static_cast<int8_t>(s);
+        }
+        if (s == 0)
+          X = 0.0f;
+        else if (!(s > 0 ? X > 0.0f : X < 0.0f))
+          X = s > 0 ? FLT_MIN : -FLT_MIN;
+      };
+      if (su) settle(U, tri.v1, tri.v2, 0);
+      if (sv) settle(V, tri.v2, tri.v0, 1);
+      if (sw) settle(W, tri.v0, tri.v1, 2);
+    }
     if (detail) {
-      detail->double_edges = true;
       detail->u = U;
       detail->v = V;
       detail->w = W;

@@ -347,6 +347,37 @@ void watertight_cases(std::vector<AtlasOutcome>& out, const AtlasOptions& opt) {
   }
 }
 
+// Flat axis-aligned plates seen from afar, as CAD assemblies have them
+// (2CylinderEngine.glb): rays from the scene's camera aimed just inside
+// every rim, where no neighbour shares the edge. The float edge functions
+// round by about 1e-7 of the distance there, more than the ray is inside
+// the rim, so a test that trusts their sign lets such rays through to the
+// plate behind. Plain plates, and with exact duplicates and partly
+// overlapping coplanar faces (the check's exact tie rules). Then the
+// camera's own primary rays.
+void plates_cases(std::vector<AtlasOutcome>& out, const AtlasOptions& opt) {
+  for (const char* spec : {"plates", "plates:dup=1,overlap=1"}) {
+    if (opt.progress) opt.progress(fmt::format("atlas: {}", spec));
+    const Subject sub = from_scene(load_scene(spec));
+    const Vec3 eye = sub.scene.camera->eye;
+    std::vector<Ray> rims;
+    for (std::size_t t = 0; t < sub.scene.triangle_count(); ++t) {
+      const Vec3 c = tri_centroid(sub.scene, t);
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 a = sub.scene.vertex(t, k), b = sub.scene.vertex(t, (k + 1) % 3);
+        const Vec3 m = a + (b - a) * 0.37f;
+        for (float f : {1e-4f, 1e-5f}) rims.push_back({eye, 0.0f, normalize(m + (c - m) * f - eye), INFINITY});
+      }
+    }
+    check_all(out, fmt::format("plates/{}/rays_just_inside_rims", spec), sub, batch_of(RayType::Primary, rims));
+    RayOptions ro;
+    ro.width = 128;
+    ro.height = 96;
+    const SceneView v = sub.view();
+    check_all(out, fmt::format("plates/{}/primary_128x96", spec), sub, make_rays(RayType::Primary, sub.scene, sub.bvh, v, ro));
+  }
+}
+
 void secondary_cases(std::vector<AtlasOutcome>& out, const AtlasOptions& opt) {
   std::vector<std::string> specs = {"default", "hairball"};
   if (opt.shared_scenes)
@@ -456,6 +487,7 @@ std::vector<AtlasOutcome> run_atlas(const AtlasOptions& opt) {
   ray_cases(out, opt);
   door_cases(out);
   watertight_cases(out, opt);
+  plates_cases(out, opt);
   secondary_cases(out, opt);
   tmax_shrink_and_tmask_cases(out, opt);
   for (auto& [name, fn] : extra_cases()) {

@@ -420,9 +420,15 @@ std::string explanation_text(const Explanation& e) {
     line(fmt::format("    A ({}, {})  B ({}, {})  C ({}, {})", float_both(f.ax), float_both(f.ay), float_both(f.bx),
                      float_both(f.by), float_both(f.cx), float_both(f.cy)));
     line(fmt::format("    U {}  V {}  W {}", float_both(f.u0), float_both(f.v0), float_both(f.w0)));
-    if (f.double_edges)
-      line(fmt::format("    an edge function was 0: recomputed in double: U {}  V {}  W {}", float_both(f.u),
-                       float_both(f.v), float_both(f.w)));
+    line(fmt::format("    error bound of U, V, W: {}", float_both(f.bound)));
+    if (f.exact_edges) {
+      std::string which;
+      static const char* names[] = {"U", "V", "W"};
+      for (int k = 0; k < 3; ++k)
+        if (f.exact_edges & (1u << k)) which += fmt::format(" {} {:+d}", names[k], f.exact_sign[k]);
+      line(fmt::format("    within the bound, decided by the exact predicate:{}; used: U {}  V {}  W {}", which,
+                       float_both(f.u), float_both(f.v), float_both(f.w)));
+    }
     if (f.outcome != kTriOutsideEdge)
       line(fmt::format("    det {}  t = num / den = {} / {} = {}{}", float_both(f.det), float_both(f.num),
                        float_both(f.den), float_both(f.t), f.t_in_double ? " (recomputed in double)" : ""));
@@ -502,7 +508,9 @@ nlohmann::json explanation_json(const Explanation& e) {
                     {"vertices", json::array({vj(x.v[0]), vj(x.v[1]), vj(x.v[2])})},
                     {"float", {{"sheared", json::array({fj(f.ax), fj(f.ay), fj(f.bx), fj(f.by), fj(f.cx), fj(f.cy)})},
                                {"uvw", json::array({fj(f.u0), fj(f.v0), fj(f.w0)})},
-                               {"double_edges", f.double_edges},
+                               {"bound", fj(f.bound)},
+                               {"exact_edges", f.exact_edges},
+                               {"exact_signs", json::array({f.exact_sign[0], f.exact_sign[1], f.exact_sign[2]})},
                                {"uvw_used", json::array({fj(f.u), fj(f.v), fj(f.w)})},
                                {"t", fj(f.t)},
                                {"outcome", outcome_words(f.outcome)}}},

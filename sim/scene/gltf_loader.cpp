@@ -14,6 +14,8 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/mat4x4.hpp>
+#include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -43,6 +45,46 @@ bool check_file(const std::string& path) {
   char magic[4] = {0, 0, 0, 0};
   in.read(magic, 4);
   return in.gcount() == 4 && std::memcmp(magic, "glTF", 4) == 0;
+}
+
+/// trailsim reads core glTF only; a required extension (Draco or meshopt
+/// compression, quantized positions, ...) means data we would misread.
+void refuse_required_extensions(const std::string& path, const std::vector<std::string>& req) {
+  if (req.empty()) return;
+  std::string list;
+  for (const std::string& e : req) list += (list.empty() ? "" : ", ") + e;
+  throw UserError(fmt::format("{}: requires extension{} {}, which trailsim cannot read", path, req.size() > 1 ? "s" : "",
+                              list));
+}
+
+/// Reads the glTF JSON (the whole .gltf, or a .glb's first chunk) for its
+/// extensionsRequired and refuses the file if it has any. tinygltf validates
+/// accessors and buffer views while it parses, and a Draco primitive's
+/// accessors have no buffer view: it would fail first, with "accessor[0]
+/// invalid bufferView", which names the symptom, not the extension. Anything
+/// this cannot read (a short file, bad JSON) is left to tinygltf's messages.
+void precheck_required_extensions(const std::string& path, bool binary) {
+  std::ifstream in(path, std::ios::binary);
+  std::string text;
+  if (binary) {
+    // Header: magic, version, length (u32 each); chunk 0: length, type "JSON", data.
+    unsigned char h[20];
+    if (!in.read(reinterpret_cast<char*>(h), sizeof h)) return;
+    const uint32_t len = uint32_t(h[12]) | uint32_t(h[13]) << 8 | uint32_t(h[14]) << 16 | uint32_t(h[15]) << 24;
+    if (std::memcmp(h + 16, "JSON", 4) != 0 || len > (1u << 30)) return;
+    text.resize(len);
+    if (!in.read(text.data(), len)) return;
+  } else {
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object()) return;
+  const auto it = j.find("extensionsRequired");
+  if (it == j.end() || !it->is_array()) return;
+  std::vector<std::string> req;
+  for (const auto& e : *it)
+    if (e.is_string()) req.push_back(e.get<std::string>());
+  refuse_required_extensions(path, req);
 }
 
 /// Images are of no use to a traversal simulator: skip decoding them.
@@ -76,15 +118,7 @@ class GltfReader {
       : path_(path), model_(model), scene_(scene) {}
 
   void run() {
-    // trailsim reads core glTF only; a required extension (Draco or meshopt
-    // compression, quantized positions, ...) means data we would misread.
-    const auto& req = model_.extensionsRequired;
-    if (!req.empty()) {
-      std::string list;
-      for (const std::string& e : req) list += (list.empty() ? "" : ", ") + e;
-      throw UserError(fmt::format("{}: requires extension{} {}, which trailsim cannot read", path_,
-                                  req.size() > 1 ? "s" : "", list));
-    }
+    refuse_required_extensions(path_, model_.extensionsRequired);
     std::vector<int> roots;
     if (!model_.scenes.empty()) {
       int s = model_.defaultScene;
@@ -462,6 +496,7 @@ Scene load_gltf(const std::string& path) {
   // as what it is.
   const bool binary = ext == ".glb" || binary_magic;
 
+  precheck_required_extensions(path, binary);
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&skip_image, nullptr);
   tinygltf::Model model;
