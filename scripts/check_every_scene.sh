@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Every scene, every view: `trailsim check --method all --json` (every method
 # and block combination against Embree) for primary, shadow and diffuse rays
-# on every scene file in the scene folder, with the automatic camera (framed
-# from the bounds) and, where the scene has one, its own glTF camera. One JSON
+# on every scene file in the scene folder, with the automatic camera (view
+# auto: the scene's own glTF camera where it has one, else framed from the
+# bounds) and, where the scene has its own, three_quarter (framed from the
+# bounds) too. One JSON
 # per run in OUT; then OUT/totals.md and OUT/totals.json, a row per run and
 # the totals: mismatches, rays where exact arithmetic shows Embree wrong, and
 # exact ties. A run whose JSON is already there is not run again, so an
@@ -47,7 +49,9 @@ for f in "${files[@]}"; do
   cams=auto
   has=$("$bin" info "$f" --json 2>/dev/null | python3 -c 'import json,sys; print(int(json.load(sys.stdin)["scene"]["has_camera"]))') ||
     { echo "check_every_scene.sh: trailsim info $f failed" >&2; exit 2; }
-  if [ "$has" = 1 ]; then cams="auto gltf"; fi
+  # With its own camera, auto is that camera: three_quarter is then the one
+  # framed from the bounds.
+  if [ "$has" = 1 ]; then cams="auto three_quarter"; fi
   for cam in $cams; do
     for rays in primary shadow diffuse; do
       j="$out/${name}-${cam}-${rays}.json"

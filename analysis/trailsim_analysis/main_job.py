@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from trailsim_analysis import stats as S
+from trailsim_analysis.binary import find_trailsim, parse_models, replay_help, supports_heatmap, trailsim_version
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
@@ -106,36 +107,18 @@ def slug(config: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "-", config).strip("-")
 
 
-def parse_models(help_text: str) -> list[str]:
-    """The model names `trailsim replay --help` lists for --model. CLI11 shows
-    the IsMember choices as ``{a,b,c}`` after the option; the description reads
-    "model to run: NAME: help; NAME: help". Returns [] when neither is found."""
-    for line_no, line in enumerate(help_text.splitlines()):
-        if "--model" not in line:
-            continue
-        block = " ".join(help_text.splitlines()[line_no:line_no + 6])
-        m = re.search(r"\{([A-Za-z0-9_,\s-]+)\}", block)
-        if m:
-            names = [n.strip() for n in m.group(1).split(",") if n.strip()]
-            if names:
-                return names
-        m = re.search(r"model to run:\s*(.*)", block)
-        if m:
-            names = re.findall(r"(?:^|;\s*)([A-Za-z0-9_-]+):", m.group(1))
-            if names:
-                return names
-    return []
-
-
 def plan(trailsim: str, scene: str, width: int, height: int, models: list[str], out_dir: Path,
          threads: int = 0, ray_types: tuple[str, ...] = S.RAY_TYPES,
          configs: tuple[tuple[str, str | None], ...] = CONFIGS, with_regs: bool = True,
-         heatmaps: bool = True) -> list[Step]:
+         heatmaps: bool = True, presets: tuple[str, ...] = ()) -> list[Step]:
     """The job's steps, in no particular order (deps say what waits for what).
     Paths in the commands are under `out_dir`; `threads` goes to --threads and
     --build-threads of the commands that take them (0: trailsim's default,
     all cores). `heatmaps`: the replay named by HEATMAP_REPLAY also writes a
-    heat map per ray type (no extra step: one more pass inside that replay)."""
+    heat map per ray type (no extra step: one more pass inside that replay).
+    `presets`: each trace is also replayed in the cycle model with each of
+    them (replay/cycle-PRESET/..., setting preset:PRESET), for the report's
+    equal-cost section."""
     out_dir = Path(out_dir)
     t = str(threads)
     res = ["--width", str(width), "--height", str(height)]
@@ -180,6 +163,12 @@ def plan(trailsim: str, scene: str, width: int, height: int, models: list[str], 
                     rep.products.append({"kind": "heatmap", "path": hp["sidecar"], "exr": hp["exr"],
                                          "data": hp["data"], "replay": rep.out})
                 steps.append(rep)
+            for preset in presets:
+                steps.append(Step(f"replay cycle {ray} {cfg} preset {preset}", "replay",
+                                  [trailsim, "replay", str(trace), "--model", "cycle", "--preset", preset, "--json",
+                                   "--quiet"],
+                                  f"replay/cycle-{preset}/{name}.json", deps=[cap.id],
+                                  meta={**meta, "model": "cycle", "setting": f"preset:{preset}"}))
     ids = [s.id for s in steps]
     assert len(ids) == len(set(ids)), "step ids must be unique"
     return steps
@@ -304,42 +293,6 @@ def execute(steps: list[Step], out_dir: Path, jobs: int, progress: Progress, tim
 
 # ---------------------------------------------------------------------------
 
-def find_trailsim(given: str | None) -> Path:
-    """--trailsim, else $TRAILSIM, else $TRAILSIM_BUILD_DIR/bin/trailsim (build/
-    when unset), relative paths taken from the repository root."""
-    cand = given or os.environ.get("TRAILSIM")
-    if not cand:
-        cand = str(Path(os.environ.get("TRAILSIM_BUILD_DIR") or "build") / "bin" / "trailsim")
-    p = Path(cand)
-    if not p.is_absolute():
-        p = (Path.cwd() / p) if (Path.cwd() / p).exists() else REPO_ROOT / p
-    return p
-
-
-def replay_help(trailsim: Path) -> str:
-    p = subprocess.run([str(trailsim), "replay", "--help"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                       text=True, timeout=60)
-    return p.stdout
-
-
-def discover_models(trailsim: Path) -> list[str]:
-    return parse_models(replay_help(trailsim))
-
-
-def supports_heatmap(help_text: str) -> bool:
-    """Whether `trailsim replay --help` lists --heatmap (older builds do not)."""
-    return re.search(r"(^|[\s,])--heatmap\b", help_text, re.M) is not None
-
-
-def trailsim_version(trailsim: Path) -> str | None:
-    try:
-        p = subprocess.run([str(trailsim), "--version"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                           text=True, timeout=30)
-    except (OSError, subprocess.TimeoutExpired):
-        return None
-    return p.stdout.strip() or None
-
-
 def write_index(out_dir: Path, steps: list[Step], outcomes: dict[str, Outcome], settings: dict,
                 version: str | None, elapsed: float) -> Path:
     files = []
@@ -384,6 +337,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--whatifs", metavar="DIR",
                     help="link the report to the what-if report in DIR (made by scripts/whatifs.sh --out DIR, "
                          "which the main job does not run); noted as missing when DIR has none")
+    ap.add_argument("--presets", default="unit,gpu-titanx",
+                    help="comma list of presets (trailsim config --presets) each trace is also replayed in with the "
+                         "cycle model, for the report's equal-cost section; none: no such replays "
+                         "(default: unit,gpu-titanx)")
     a = ap.parse_args(argv)
     if a.width < 1 or a.height < 1:
         ap.error("--width and --height must be at least 1")
@@ -426,8 +383,15 @@ def main(argv: list[str] | None = None) -> int:
         heatmap_note = f"the {HEATMAP_REPLAY[0]} model, whose replay writes them, is not among the models run"
     if heatmap_note:
         print(f"main-job: no heat maps: {heatmap_note}", file=sys.stderr)
+    # The equal-cost section's replays: each trace in the cycle model with each preset.
+    presets: tuple[str, ...] = ()
+    if a.presets != "none" and "cycle" in models and re.search(r"(^|[\s,])--preset\b", help_text, re.M):
+        presets = tuple(p.strip() for p in a.presets.split(",") if p.strip())
+    elif a.presets != "none":
+        print("main-job: no preset replays (the cycle model is not run, or this trailsim has no replay --preset)",
+              file=sys.stderr)
     steps = plan(str(trailsim), a.scene, a.width, a.height, models, out_dir, threads=threads,
-                 heatmaps=heatmap_note is None)
+                 heatmaps=heatmap_note is None, presets=presets)
     progress = Progress(len(steps))
     progress.line(f"main job: scene {a.scene}, {a.width}x{a.height}, models {', '.join(models)}, "
                   f"{len(steps)} steps, {a.jobs} at once, {threads} thread(s) each -> {out_dir}")
@@ -436,6 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     if not a.keep_traces:
         shutil.rmtree(out_dir / "traces", ignore_errors=True)
     settings = {"scene": a.scene, "width": a.width, "height": a.height, "models": models, "jobs": a.jobs,
+                "presets": list(presets),
                 "threads": threads, "trailsim": str(trailsim), "traces_kept": bool(a.keep_traces),
                 "heatmaps": heatmap_note or f"{HEATMAP_DIR}/RAY-hash.exr"}
     if a.whatifs:
