@@ -74,6 +74,11 @@ struct NullHooks {
   TS_HD void node_fetch(NodeRef, uint64_t /*key*/) {}
   /// The two child boxes were tested; hit0/hit1 their outcomes.
   TS_HD void box_test(NodeRef, bool /*hit0*/, bool /*hit1*/) {}
+  /// Right after box_test: each child box's entry and exit distance as the
+  /// slab test computed them (exit already clamped to the closest hit so far);
+  /// a box is hit when near <= far. For the ray explainer; recorders that keep
+  /// only the hit bits leave it empty.
+  TS_HD void box_intervals(NodeRef, float /*near0*/, float /*far0*/, float /*near1*/, float /*far1*/) {}
   /// Descent into child `child` (0 left, 1 right) of the last fetched node;
   /// `postponed` when the other child was hit too and goes on the trail/stack.
   TS_HD void descend(NodeRef /*to*/, int /*child*/, bool /*postponed*/) {}
@@ -122,13 +127,13 @@ TS_HD TS_INLINE BoxPair test_children(const RayPre& p, const Node& nd, float tma
 /// Tests the triangles of a leaf from `from` on; returns true when any-hit
 /// should stop. Updates hit and tmax.
 template <class H>
-TS_HD TS_INLINE bool leaf_tris(const SceneView& s, const RayPre& p, const Leaf& lf, uint32_t from, NodeRef ref,
-                               uint64_t key, bool any_hit, Hit& hit, float& tmax, H& hooks, bool& found,
+TS_HD TS_INLINE bool leaf_tris(const SceneView& s, const Ray& ray, const RayPre& p, const Leaf& lf, uint32_t from,
+                               NodeRef ref, uint64_t key, bool any_hit, Hit& hit, float& tmax, H& hooks, bool& found,
                                uint32_t& stop_at) {
   for (uint32_t i = from; i < lf.count; ++i) {
     const uint32_t ti = lf.first + i;
     float t, u, v;
-    const bool h = tri_test(p, s.tris[ti], tmax, &t, &u, &v);
+    const bool h = tri_test(p, ray, s.tris[ti], tmax, &t, &u, &v);
     hooks.tri_test(ti, h);
     if (h) {
       tmax = t;
@@ -179,6 +184,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
         hooks.node_fetch(node, key);
         const detail::BoxPair b = detail::test_children(p, nd, tmax);
         hooks.box_test(node, b.hit0, b.hit1);
+        hooks.box_intervals(node, b.n0, b.f0, b.n1, b.f1);
         if (b.hit0 || b.hit1) {
           int near = b.hit0 ? 0 : 1;
           const bool both = b.hit0 && b.hit1;
@@ -208,7 +214,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
         hooks.leaf(node, lf.first, lf.count);
         bool found = false;
         uint32_t stop_at = 0;
-        if (detail::leaf_tris(s, p, lf, 0, node, key, any_hit, hit, tmax, hooks, found, stop_at)) return hit;
+        if (detail::leaf_tris(s, ray, p, lf, 0, node, key, any_hit, hit, tmax, hooks, found, stop_at)) return hit;
       }
       if (sp == 0) return hit;
       node = stack[--sp];
@@ -260,6 +266,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
       pad_gu = nd.grand_uncle;
       const detail::BoxPair b = detail::test_children(p, nd, tmax);
       hooks.box_test(node, b.hit0, b.hit1);
+      hooks.box_intervals(node, b.n0, b.f0, b.n1, b.f1);
       if (b.hit0 || b.hit1) {
         const bool both = b.hit0 && b.hit1;
         int near = b.hit0 ? 0 : 1;
@@ -294,7 +301,7 @@ TS_HD Hit traverse(const SceneView& s, const Ray& ray, const TraversalParams& pr
       if (first_tri == 0) hooks.leaf(node, lf.first, lf.count);
       bool found = false;
       uint32_t stop_at = 0;
-      const bool stop = detail::leaf_tris(s, p, lf, first_tri, node, key, any_hit, hit, tmax, hooks, found, stop_at);
+      const bool stop = detail::leaf_tris(s, ray, p, lf, first_tri, node, key, any_hit, hit, tmax, hooks, found, stop_at);
       first_tri = 0;
       if (stop) {
         if (pause) {
