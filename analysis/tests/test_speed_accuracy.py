@@ -83,3 +83,17 @@ def test_one_thread_count_only(fake, tmp_path):
         pt = next(r for r in csv.DictReader(f) if r["model"] == "sampled")
     assert float(pt["wall_speedup_1_thread"]) == pytest.approx(20.0)
     assert int(pt["threads_most"]) == 1
+
+
+def test_settings_filter(fake, tmp_path):
+    out = tmp_path / "sa"
+    names = [SA.SAMPLED_SETTINGS[1][0], SA.SAMPLED_SETTINGS[-1][0]]
+    assert SA.main(["t.trace", "--trailsim", fake, "--out", str(out), "--seeds", "1", "--threads", "1",
+                    "--settings", "; ".join(names)]) == 0
+    rows = json.loads((out / "speed_accuracy.json").read_text())
+    assert sorted(r["setting"] for r in rows if r["model"] == "sampled") == sorted(names)
+
+
+def test_unknown_setting_is_refused(fake, tmp_path):
+    with pytest.raises(SystemExit):
+        SA.main(["t.trace", "--trailsim", fake, "--out", str(tmp_path), "--settings", "units=7"])

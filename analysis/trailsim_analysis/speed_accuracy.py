@@ -77,7 +77,10 @@ def wall_seconds(j: dict) -> float:
     return 1e-9
 
 
-def measure(trailsim: str, trace: str, seeds: int = 3, threads: tuple[int, ...] = (1, 0)) -> list[dict]:
+def measure(trailsim: str, trace: str, seeds: int = 3, threads: tuple[int, ...] = (1, 0),
+            settings: list[str] | None = None) -> list[dict]:
+    """Rows for the cycle reference, the functional model and each sampled
+    setting (all of SAMPLED_SETTINGS, or only those named in `settings`)."""
     ref = replay(trailsim, trace, "cycle", [])
     head = ref.get("trace", {})
     base = {"trace": trace, "scene": Path(str(head.get("scene", "?"))).name, "ray_type": head.get("ray_type"),
@@ -86,6 +89,8 @@ def measure(trailsim: str, trace: str, seeds: int = 3, threads: tuple[int, ...] 
     ref_secs, ref_wall = host_seconds(ref), wall_seconds(ref)
     runs = [("cycle", "reference", None, ref), ("functional", "default", None, replay(trailsim, trace, "functional", []))]
     for name, extra in SAMPLED_SETTINGS:
+        if settings is not None and name not in settings:
+            continue
         for seed in range(1, seeds + 1):
             for t in threads:
                 runs.append(("sampled", name, seed,
@@ -131,7 +136,17 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--seeds", type=int, default=3, help="sample seeds per sampled setting (default 3)")
     ap.add_argument("--threads", default="1,0",
                     help="thread counts each sampled run is timed at, comma-separated (0: all cores; default 1,0)")
+    ap.add_argument("--settings",
+                    help="only these sampled settings, separated by semicolons (default all: "
+                         + "; ".join(n for n, _ in SAMPLED_SETTINGS) + ")")
     a = ap.parse_args(argv)
+    settings = None
+    if a.settings:
+        settings = [x.strip() for x in a.settings.split(";") if x.strip()]
+        known = [n for n, _ in SAMPLED_SETTINGS]
+        unknown = [x for x in settings if x not in known]
+        if unknown:
+            ap.error(f"--settings: unknown setting(s) {unknown}; known: {known}")
     if a.seeds < 1:
         ap.error("--seeds must be at least 1")
     try:
@@ -145,7 +160,7 @@ def main(argv: list[str]) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for t in a.traces:
-        rows += measure(trailsim, t, a.seeds, threads)
+        rows += measure(trailsim, t, a.seeds, threads, settings)
     write_csv(out / "speed_accuracy.csv", rows)
     write_csv(out / "speed_accuracy_summary.csv", charts.speed_accuracy_points(rows))
     atomic_write_json(out / "speed_accuracy.json", rows)
