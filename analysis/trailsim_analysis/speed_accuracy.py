@@ -47,6 +47,8 @@ SAMPLED_SETTINGS = [
     # bound is far above what more units give, so it asks for too many.
     ("target=2%", ["--target-error", "0.02", "--units", "16"]),
     ("target=1%", ["--target-error", "0.01", "--units", "32"]),
+    # The long units' pilot, grown only where its bound is over 1%.
+    ("target=1% of 4096 rays", ["--target-error", "0.01", "--units", "32", "--unit-rays", "4096"]),
 ]
 
 
