@@ -744,8 +744,11 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
   uint64_t detailed = 0, warmed = 0;
   const double total_events = double(store->total_events());
   const double total_compressed = store->compressed_bytes_in(0, n);
-  auto progress = [&](uint64_t units_before, uint64_t units_now) {
-    if (run_.progress) run_.progress(std::min(n, (units_before + units_now) * U), n, wall());
+  // Progress counts the rays of the places measured so far against those of
+  // the places planned so far (a target error may plan more in a later round),
+  // not against the whole trace, which the sample never covers.
+  auto progress = [&](uint64_t units_before, uint64_t units_now, uint64_t units_planned) {
+    if (run_.progress) run_.progress((units_before + units_now) * U, units_planned * U, wall());
   };
   double mean = 0, half = INFINITY, rel = INFINITY, sampling_half = INFINITY;
   double bias = 0, bias_half = 0;  // the edges' relative bias and the half-width of its 95% interval
@@ -802,7 +805,7 @@ nlohmann::json SampledModel::run(RaySource& source, const TraceHeader& header, c
     }
     const uint64_t before = sampled.size();
     const std::vector<UnitMeasure> got =
-        measure_units(*store, header, config, opt_, todo, worker_cpu, [&](uint64_t d) { progress(before, d); });
+        measure_units(*store, header, config, opt_, todo, worker_cpu, [&](uint64_t d) { progress(before, d, before + todo.size()); });
     for (std::size_t i = 0; i < got.size(); ++i) {
       detailed += got[i].rays_detailed;
       warmed += got[i].rays_warmed;
