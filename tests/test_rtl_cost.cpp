@@ -322,8 +322,10 @@ TEST(Presets, GpuPresetGivesTheOccupancySlots) {
   auto stack = record(t, Method::Stack, 0, rays(8));
   auto hash = record(t, Method::Hash, kBlockUncle | kBlockGrandUncle | kBlockPostponed, rays(8));
   const nlohmann::json s = run_cycle(*stack, c), h = run_cycle(*hash, c);
-  EXPECT_EQ(s["slots"]["count"].get<int>(), 1024);
-  EXPECT_EQ(h["slots"]["count"].get<int>(), 768);
+  // Stack 88 registers: 2816 a warp, floor(16384 / 2816) = 5 warps in each of
+  // 4 sub-partitions, 640 threads; hash 99: 3328 a warp, 4 warps, 512.
+  EXPECT_EQ(s["slots"]["count"].get<int>(), 640);
+  EXPECT_EQ(h["slots"]["count"].get<int>(), 512);
   // No on-chip stack: the stack lives in memory, behind the L2 share.
   EXPECT_FALSE(s["storage"]["structures"].contains("stack_onchip"));
   EXPECT_EQ(s["storage"]["structures"]["cache.stack.data"]["bits"].get<uint64_t>(), 128u * 1024u * 8u);

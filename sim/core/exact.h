@@ -94,9 +94,10 @@ TS_HD TS_INLINE int orient_ray_sign_exact(Vec3 o, Vec3 d, Vec3 p, Vec3 q) {
 /// opposite signs for it: the test stays watertight. A double evaluation
 /// with a rigorous error bound decides first; what it cannot decide (an edge
 /// within about 1e-15 of the ray, in practice an edge exactly through it or a
-/// zero-length one) goes to the exact sum. Not inlined: the triangle test
-/// calls it rarely, and the traversal loop stays small.
-TS_HD inline TS_NOINLINE int orient_ray_sign(Vec3 o, Vec3 d, Vec3 p, Vec3 q) {
+/// zero-length one) goes to the exact sum. TS_COLD: not inlined on the host,
+/// where the triangle test calls it rarely and the traversal loop stays
+/// small; inlined on the device, where a call costs registers (platform.h).
+TS_HD TS_COLD int orient_ray_sign(Vec3 o, Vec3 d, Vec3 p, Vec3 q) {
   // p - o and q - o in double; two_sum's error term says whether each is
   // exact (it is unless a coordinate and the origin's are more than 2^28
   // apart in magnitude).

@@ -1,15 +1,21 @@
 #pragma once
 // One traversal source, compiled for the host and with nvcc (STYLE.md item 1).
 // TS_HD marks functions that run on both; it is empty in host builds.
-// TS_NOINLINE keeps a rarely taken slow path out of the caller's body.
+// TS_COLD marks a rarely taken slow path: on the host it stays out of the
+// caller's body (noinline); on the device it is inlined, because there a call
+// costs registers for every thread: ptxas adds the callee's registers to the
+// caller's live ones. Measured on the timing kernels (nvcc 13.0.88 ptxas -v,
+// sm_75; hash, parent, restart, stack) with the exact edge sign of
+// core/exact.h: 126, 114, 114, 112 registers as a call, 99, 90, 90, 88
+// inlined (80, 71, 71, 64 without the exact path at all).
 #if defined(__CUDACC__)
 #define TS_HD __host__ __device__
 #define TS_INLINE __forceinline__
-#define TS_NOINLINE __noinline__
+#define TS_COLD __forceinline__
 #else
 #define TS_HD
 #define TS_INLINE inline __attribute__((always_inline))
-#define TS_NOINLINE __attribute__((noinline))
+#define TS_COLD inline __attribute__((noinline))
 #endif
 
 #include <cstdint>
