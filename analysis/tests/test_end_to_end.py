@@ -53,7 +53,8 @@ def test_main_job_tiny(tiny_run):
     assert presets == ["unit", "gpu-titanx"]
     assert "<h2>Equal cost</h2>" in html and "preset unit" in html and "preset gpu-titanx" in html
     rep = json.loads((out / "replay" / "cycle-gpu-titanx" / "primary-hash-uncle-grand_uncle-postponed.json").read_text())
-    assert rep["preset"] == "gpu-titanx" and rep["slots"]["count"] == 768
+    # 99 registers a thread for hash (the build's ptxas report): 512 threads an SM.
+    assert rep["preset"] == "gpu-titanx" and rep["slots"]["count"] == 512
 
 
 @pytest.mark.e2e
